@@ -1,0 +1,18 @@
+# The `tn` tool. Each subcommand is one cmd_<name>.cpp that registers itself with TN_COMMAND.
+# A subcommand's libraries are linked only when its source exists.
+set(TN_CMD_SOURCES main.cpp args.cpp)
+set(TN_CMD_DEPS tn::core)
+macro(tn_cmd name)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${name}.cpp)
+    list(APPEND TN_CMD_SOURCES cmd_${name}.cpp)
+    list(APPEND TN_CMD_DEPS ${ARGN})
+  endif()
+endmacro()
+tn_cmd(world tn::map)
+tn_cmd(dds tn::transport)
+tn_cmd(plan tn::planner)
+tn_cmd(bench tn::planner)
+tn_cmd(spy tn::transport)
+tn_cmd(mission tn::transport)
+list(REMOVE_DUPLICATES TN_CMD_DEPS)
+tn_add_executable(tn SOURCES ${TN_CMD_SOURCES} DEPS ${TN_CMD_DEPS})

@@ -1,0 +1,97 @@
+#pragma once
+// The one error model of threadneedle: functions that can fail return `tn::Status` or
+// `tn::Expected<T>`; the message names the file, field or topic at fault. Exceptions are not used
+// across library boundaries (yaml-cpp's and the standard library's are caught at the edge).
+
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+
+namespace tn {
+
+enum class ErrorCode {
+  kOk = 0,
+  kInvalidArgument,  ///< Caller gave a bad value (bad config, malformed file, bad CLI number).
+  kNotFound,         ///< A file, topic or key that must exist does not.
+  kIo,               ///< Reading or writing failed.
+  kFailed,           ///< A well-posed computation did not succeed (planning failed, no path).
+  kTimeout,          ///< A budget or deadline ran out.
+  kCancelled,        ///< Stopped on request.
+  kInternal,         ///< A broken invariant: a bug of ours.
+};
+
+const char* to_string(ErrorCode code);
+
+/// Concatenates anything streamable into one string: `tn::str("x = ", 3, " m")`.
+template <typename... Args>
+std::string str(const Args&... args) {
+  std::ostringstream os;
+  (os << ... << args);
+  return os.str();
+}
+
+class [[nodiscard]] Status {
+ public:
+  Status() = default;  ///< OK.
+  Status(ErrorCode code, std::string message) : code_(code), message_(std::move(message)) {}
+
+  static Status Ok() { return {}; }
+  bool ok() const { return code_ == ErrorCode::kOk; }
+  explicit operator bool() const { return ok(); }
+  ErrorCode code() const { return code_; }
+  const std::string& message() const { return message_; }
+  /// "invalid argument: <message>", or "ok".
+  std::string to_string() const;
+
+  /// Returns this status with `context + ": "` prepended to its message (no-op when OK).
+  Status with_context(const std::string& context) const;
+
+ private:
+  ErrorCode code_ = ErrorCode::kOk;
+  std::string message_;
+};
+
+template <typename... Args>
+Status Error(ErrorCode code, const Args&... args) {
+  return Status(code, str(args...));
+}
+template <typename... Args>
+Status InvalidArgument(const Args&... args) {
+  return Status(ErrorCode::kInvalidArgument, str(args...));
+}
+
+/// A value or the Status that explains why there is none.
+template <typename T>
+class [[nodiscard]] Expected {
+ public:
+  Expected(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Expected(Status status) : status_(std::move(status)) {  // NOLINT(google-explicit-constructor)
+    if (status_.ok()) status_ = Status(ErrorCode::kInternal, "Expected constructed from an OK status");
+  }
+
+  bool ok() const { return value_.has_value(); }
+  explicit operator bool() const { return ok(); }
+  const Status& status() const { return status_; }
+
+  T& value() & { return *value_; }
+  const T& value() const& { return *value_; }
+  T&& value() && { return std::move(*value_); }
+  T& operator*() & { return *value_; }
+  const T& operator*() const& { return *value_; }
+  T* operator->() { return &*value_; }
+  const T* operator->() const { return &*value_; }
+
+ private:
+  std::optional<T> value_;
+  Status status_;
+};
+
+}  // namespace tn
+
+/// Propagates a non-OK Status from the current function.
+#define TN_RETURN_IF_ERROR(expr)            \
+  do {                                      \
+    ::tn::Status tn_status_ = (expr);       \
+    if (!tn_status_.ok()) return tn_status_; \
+  } while (0)

@@ -1,0 +1,8 @@
+# One folder per library (unit tests, label "unit", also run under ASan+UBSan) and the
+# multi-process integration tests (label "integration"). Benchmarks live beside their tests
+# (tn_add_bench) and are not run by ctest.
+foreach(dir core map search corridor trajectory optim verify planner transport sim control integration)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
