@@ -1,0 +1,111 @@
+#include "tn/map/point_index.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace tn::map {
+
+PointIndex::PointIndex(PointCloud points, double bucket_m)
+    : points_(std::move(points)), bucket_(bucket_m), inv_bucket_(1.0 / bucket_m) {
+  if (points_.empty()) return;
+  Eigen::Vector3d lo = points_[0], hi = points_[0];
+  for (const auto& p : points_) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  origin_ = lo;
+  for (int a = 0; a < 3; ++a) dims_[a] = static_cast<int>(std::floor((hi[a] - lo[a]) * inv_bucket_)) + 1;
+  const std::size_t nb = static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z();
+  start_.assign(nb + 1, 0);
+  std::vector<std::uint32_t> bucket_of(points_.size());
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const Eigen::Vector3i c = cell_of(points_[i]);
+    const std::size_t b = (static_cast<std::size_t>(c.z()) * dims_.y() + c.y()) * dims_.x() + c.x();
+    bucket_of[i] = static_cast<std::uint32_t>(b);
+    ++start_[b + 1];
+  }
+  for (std::size_t b = 0; b < nb; ++b) start_[b + 1] += start_[b];
+  order_.resize(points_.size());
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t i = 0; i < points_.size(); ++i) order_[fill[bucket_of[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+Eigen::Vector3i PointIndex::cell_of(const Eigen::Vector3d& p) const {
+  Eigen::Vector3i c;
+  for (int a = 0; a < 3; ++a) {
+    c[a] = std::clamp(static_cast<int>(std::floor((p[a] - origin_[a]) * inv_bucket_)), 0, dims_[a] - 1);
+  }
+  return c;
+}
+
+template <typename F>
+void PointIndex::for_each_in_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
+  if (points_.empty()) return;
+  for (int a = 0; a < 3; ++a) {
+    if (hi[a] < origin_[a] || lo[a] > origin_[a] + dims_[a] * bucket_) return;
+  }
+  const Eigen::Vector3i c0 = cell_of(lo), c1 = cell_of(hi);
+  for (int z = c0.z(); z <= c1.z(); ++z)
+    for (int y = c0.y(); y <= c1.y(); ++y) {
+      const std::size_t row = (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x();
+      for (std::uint32_t k = start_[row + c0.x()]; k < start_[row + c1.x() + 1]; ++k) {
+        if (!f(order_[k])) return;
+      }
+    }
+}
+
+void PointIndex::box_query(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                           std::vector<std::uint32_t>& out) const {
+  out.clear();
+  for_each_in_box(lo, hi, [&](std::uint32_t i) {
+    const auto& p = points_[i];
+    if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) out.push_back(i);
+    return true;
+  });
+}
+
+void PointIndex::radius_query(const Eigen::Vector3d& p, double radius, std::vector<std::uint32_t>& out) const {
+  out.clear();
+  const Eigen::Vector3d r = Eigen::Vector3d::Constant(radius);
+  const double r2 = radius * radius;
+  for_each_in_box(p - r, p + r, [&](std::uint32_t i) {
+    if ((points_[i] - p).squaredNorm() <= r2) out.push_back(i);
+    return true;
+  });
+}
+
+bool PointIndex::any_within(const Eigen::Vector3d& p, double radius) const {
+  const Eigen::Vector3d r = Eigen::Vector3d::Constant(radius);
+  const double r2 = radius * radius;
+  bool found = false;
+  for_each_in_box(p - r, p + r, [&](std::uint32_t i) {
+    found = (points_[i] - p).squaredNorm() <= r2;
+    return !found;
+  });
+  return found;
+}
+
+bool PointIndex::nearest(const Eigen::Vector3d& p, double max_radius, std::uint32_t& index, double& dist) const {
+  // Grow the search box shell by shell until the best candidate is provably nearest.
+  double best2 = std::numeric_limits<double>::infinity();
+  bool found = false;
+  for (double r = std::min(bucket_, max_radius);; r = std::min(2 * r, max_radius)) {
+    const Eigen::Vector3d e = Eigen::Vector3d::Constant(r);
+    for_each_in_box(p - e, p + e, [&](std::uint32_t i) {
+      const double d2 = (points_[i] - p).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        index = i;
+        found = true;
+      }
+      return true;
+    });
+    if ((found && best2 <= r * r) || r >= max_radius) break;
+  }
+  if (!found || best2 > max_radius * max_radius) return false;
+  dist = std::sqrt(best2);
+  return true;
+}
+
+}  // namespace tn::map
