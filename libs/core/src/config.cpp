@@ -44,18 +44,22 @@ std::string line_of(const std::string& file, const YAML::Node& n) {
 // Walks a dotted key; marks every intermediate map as used. Returns an undefined node if absent.
 YAML::Node walk(const YAML::Node& start, std::string_view key, const std::string& prefix,
                 std::set<std::string>& used) {
-  YAML::Node cur = start;
+  // yaml-cpp: Node::operator= assigns *content*; rebinding needs reset(). Lookups go through
+  // const nodes so that a missing key is not inserted.
+  YAML::Node cur;
+  cur.reset(start);
   std::string path = prefix;
   size_t pos = 0;
   while (true) {
     const size_t dot = key.find('.', pos);
     const std::string part(key.substr(pos, dot == std::string_view::npos ? std::string_view::npos : dot - pos));
     if (!cur.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    YAML::Node next = cur[part];
-    if (!next.IsDefined()) return next;
+    const YAML::Node& ccur = cur;
+    const YAML::Node next = ccur[part];
+    if (!next.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
     path = join(path, part);
     used.insert(path);
-    cur = next;
+    cur.reset(next);
     if (dot == std::string_view::npos) return cur;
     pos = dot + 1;
   }

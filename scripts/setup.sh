@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs the Debian packages threadneedle needs (only those missing, from scripts/packages.txt),
+# then configures and builds the Release build into build/. Idempotent; safe to run again.
+#   TN_BUILD_DIR   build folder (default: build)
+#   TN_CMAKE_ARGS  extra CMake arguments
+#   CI=true        warnings become errors
+set -euo pipefail
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$repo"
+
+mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' scripts/packages.txt | grep -v '^$')
+missing=()
+for p in "${wanted[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${#missing[@]} missing package(s): ${missing[*]}"
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all ${#wanted[@]} packages present"
+fi
+
+build=${TN_BUILD_DIR:-build}
+werror=OFF
+if [ "${CI:-}" = "true" ]; then werror=ON; fi
+# shellcheck disable=SC2086
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DTN_WERROR=$werror ${TN_CMAKE_ARGS:-} >/dev/null
+echo "setup: building $build/ (Release)"
+cmake --build "$build" -j"$(nproc)"
+echo "setup: done; binaries in $build/bin/"
