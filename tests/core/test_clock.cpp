@@ -43,7 +43,9 @@ TEST(Realtime, AppliedOrRefusedAsReported) {
   const auto r = tn::apply_realtime(on, "test");
   ASSERT_EQ(pthread_getschedparam(pthread_self(), &policy, &sp), 0);
   EXPECT_EQ(r.fifo, policy == SCHED_FIFO);
-  if (r.fifo) EXPECT_EQ(sp.sched_priority, 1);
+  if (r.fifo) {
+    EXPECT_EQ(sp.sched_priority, 1);
+  }
   sp.sched_priority = 0;
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
 }
