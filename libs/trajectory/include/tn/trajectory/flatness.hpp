@@ -1,0 +1,76 @@
+#pragma once
+// Quadrotor differential flatness, forward map (after Mellinger & Kumar, ICRA 2011): from the flat
+// outputs (position derivatives and yaw) to attitude, collective thrust and body rates.
+//
+// Frames: world ENU (gravity −g·e3, g = tn::kGravity = 9.81 m/s²), body FLU. Thrust is the collective
+// specific force along +z_b [m/s²] (per unit mass). Drag is ignored (the planning model).
+//
+// Attitude construction (the "x_c" convention of Mellinger & Kumar):
+//   f   = a + g·e3,  thrust = |f|,  z_b = f / |f|
+//   x_c = (cos ψ, sin ψ, 0),  y_b = normalize(z_b × x_c),  x_b = y_b × z_b,  R = [x_b y_b z_b]
+// Body rates ω (FLU, R^T Ṙ = [ω]×) follow exactly from jerk and yaw rate:
+//   ż_b = (I − z_b z_bᵀ) j / |f|,   p = −ż_b·y_b,   q = ż_b·x_b,
+//   r = −ẏ_b·x_b with ẏ_b from d/dt normalize(z_b × x_c).
+// (Mellinger's r = ψ̇·(e3·z_b) is an approximation; the form above is exact for this construction.)
+//
+// Degenerate cases, documented rather than hidden:
+//   * free fall (|f| < 1e-9 m/s²): z_b := e3, thrust 0, p = q = 0.
+//   * z_b ∥ x_c (|z_b × x_c| < 1e-6: body pitched ±90° towards the heading): the construction switches
+//     to y_c = (−sin ψ, cos ψ, 0), x_b = normalize(y_c × z_b), y_b = z_b × x_b; rates stay finite.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "tn/trajectory/trajectory.hpp"
+
+namespace tn::traj {
+
+/// Flat outputs' derivatives at one instant (the position itself does not enter the map).
+struct FlatState {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();  ///< Velocity [m/s], world.
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();  ///< Acceleration [m/s²], world.
+  Eigen::Vector3d j = Eigen::Vector3d::Zero();  ///< Jerk [m/s³], world.
+  double yaw = 0.0;                             ///< ψ [rad].
+  double yaw_rate = 0.0;                        ///< ψ̇ [rad/s].
+};
+
+struct FlatAttitude {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();        ///< Body (FLU) to world rotation.
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  ///< Same rotation, (w, x, y, z), w ≥ 0.
+  double thrust = 0.0;                                    ///< Collective thrust per unit mass [m/s²].
+  Eigen::Vector3d body_rate = Eigen::Vector3d::Zero();    ///< ω in body FLU [rad/s].
+};
+
+FlatAttitude flat_to_attitude(const FlatState& s);
+
+/// Just z_b = normalize(a + g·e3) (e3 in free fall): all that the axisymmetric body ellipsoid
+/// R·diag(r, r, h) depends on.
+Eigen::Vector3d thrust_axis(const Eigen::Vector3d& a);
+
+/// Yaw following the horizontal velocity tangent: atan2(v_y, v_x), or `fallback_yaw` where
+/// |v_xy| < v_min [m/s] (hover, start, goal, vertical flight).
+double yaw_from_velocity(const Eigen::Vector3d& v, double fallback_yaw, double v_min = 0.1);
+
+struct YawSample {
+  double yaw = 0.0;       ///< [rad]
+  double yaw_rate = 0.0;  ///< [rad/s]
+};
+
+struct TangentYawOptions {
+  double v_min_mps = 0.1;     ///< Below this horizontal speed the heading is held [m/s], > 0.
+  double scan_step_s = 0.01;  ///< Step of the search for the nearest fast instant [s], > 0.
+};
+
+/// Yaw and yaw rate along `traj` at global time t, facing the velocity tangent:
+///   |v_xy| ≥ v_min: ψ = atan2(v_y, v_x), ψ̇ = (v_x a_y − v_y a_x) / |v_xy|² (exact);
+///   |v_xy| < v_min: the heading is held (ψ̇ = 0) at the tangent heading of the nearest earlier
+///   instant that was fast enough (the vehicle keeps its last heading when it stops), else of the
+///   nearest later one (at the start it already faces where it is going), else `fallback_yaw`
+///   (a purely vertical or static trajectory).
+/// Cost: O(1) where fast; a scan of up to duration/scan_step samples where slow.
+YawSample tangent_yaw(const Trajectory& traj, double t, double fallback_yaw, const TangentYawOptions& opts = {});
+
+/// Flat state of `traj` at global time t with the tangent yaw above.
+FlatState flat_state(const Trajectory& traj, double t, double fallback_yaw, const TangentYawOptions& opts = {});
+
+}  // namespace tn::traj
