@@ -1,1 +1,3 @@
-// placeholder
+// Placeholder until the benchmarks land.
+#include <benchmark/benchmark.h>
+BENCHMARK_MAIN();
