@@ -1,0 +1,7 @@
+# tn::transport — the only library that includes Fast DDS headers: participant, typed
+# publishers/subscribers over the generated tn_msgs types, QoS profiles, shutdown handling and
+# message converters. Profiles: config/dds/threadneedle.xml (+ threadneedle-shm.xml for tests).
+tn_add_library(transport
+  SOURCES src/topics.cpp src/msgs.cpp src/participant.cpp src/pubsub.cpp src/shutdown.cpp
+          src/trajectory_msg.cpp
+  PUBLIC_DEPS tn::core tn::trajectory tn::msgs fastrtps fastcdr)

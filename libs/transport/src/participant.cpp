@@ -1,0 +1,277 @@
+#include "tn/transport/participant.hpp"
+
+#include <fastrtps/attributes/PublisherAttributes.h>
+#include <fastrtps/attributes/SubscriberAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/dds/topic/qos/TopicQos.hpp>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <set>
+
+#include "internal.hpp"
+#include "tn/core/log.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/transport/msgs.hpp"
+
+namespace tn::transport {
+
+namespace dds = eprosima::fastdds::dds;
+namespace xml = eprosima::fastrtps::xmlparser;
+
+std::string return_code_text(int code) {
+  switch (code) {
+    case ReturnCode_t::RETCODE_OK:
+      return "ok";
+    case ReturnCode_t::RETCODE_ERROR:
+      return "error";
+    case ReturnCode_t::RETCODE_UNSUPPORTED:
+      return "unsupported";
+    case ReturnCode_t::RETCODE_BAD_PARAMETER:
+      return "bad parameter";
+    case ReturnCode_t::RETCODE_PRECONDITION_NOT_MET:
+      return "precondition not met";
+    case ReturnCode_t::RETCODE_OUT_OF_RESOURCES:
+      return "out of resources";
+    case ReturnCode_t::RETCODE_NOT_ENABLED:
+      return "not enabled";
+    case ReturnCode_t::RETCODE_IMMUTABLE_POLICY:
+      return "immutable policy";
+    case ReturnCode_t::RETCODE_INCONSISTENT_POLICY:
+      return "inconsistent policy";
+    case ReturnCode_t::RETCODE_ALREADY_DELETED:
+      return "already deleted";
+    case ReturnCode_t::RETCODE_TIMEOUT:
+      return "timeout";
+    case ReturnCode_t::RETCODE_NO_DATA:
+      return "no data";
+    case ReturnCode_t::RETCODE_ILLEGAL_OPERATION:
+      return "illegal operation";
+    default:
+      return str("return code ", code);
+  }
+}
+
+// ---------------------------------------------------------------- options
+
+Status ParticipantOptions::load(const ConfigNode& node) {
+  TN_RETURN_IF_ERROR(node.get("domain_id", domain_id, Range::Closed(-1, kMaxDomainId)));
+  TN_RETURN_IF_ERROR(node.get("profile_file", profile_file));
+  TN_RETURN_IF_ERROR(node.get("name", name));
+  return Status::Ok();
+}
+
+Expected<int> resolve_domain_id(int requested) {
+  if (requested >= 0) {
+    if (requested > kMaxDomainId)
+      return InvalidArgument("DDS domain id ", requested, " is outside [0, ", kMaxDomainId, "]");
+    return requested;
+  }
+  if (requested != -1)
+    return InvalidArgument("DDS domain id ", requested, " is outside [0, ", kMaxDomainId, "] (or -1)");
+  const char* env = std::getenv(kDomainEnv);
+  if (env == nullptr || *env == '\0') return 0;
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(env, &end, 10);
+  if (errno != 0 || end == env || *end != '\0' || v < 0 || v > kMaxDomainId)
+    return InvalidArgument("$", kDomainEnv, " = '", env, "' is not a DDS domain id in [0, ", kMaxDomainId, "]");
+  return static_cast<int>(v);
+}
+
+Expected<std::string> resolve_profile_file(const std::string& requested) {
+  if (!requested.empty()) return requested;
+  const char* env = std::getenv(kProfileEnv);
+  if (env != nullptr && *env != '\0') return std::string(env);
+  std::string found = find_repo_file(kDefaultProfileFile);
+  if (found.empty())
+    return Error(ErrorCode::kNotFound, "DDS profile file '", kDefaultProfileFile,
+                 "' not found from the working directory or the executable (set $", kProfileEnv, " or pass a file)");
+  return found;
+}
+
+// ---------------------------------------------------------------- profiles
+
+std::string writer_profile_name(QosClass qos) { return str(profile_base(qos), "_writer"); }
+std::string reader_profile_name(QosClass qos) { return str(profile_base(qos), "_reader"); }
+
+namespace {
+
+std::mutex g_profiles_mu;
+std::map<std::string, Status> g_profile_results;  // canonical path → outcome of loading it
+std::string g_first_loaded;                       // first file loaded successfully
+
+Status check_expected_profiles(const std::string& path) {
+  eprosima::fastrtps::ParticipantAttributes pa;
+  if (xml::XMLProfileManager::fillParticipantAttributes(std::string(kParticipantProfile), pa, false) !=
+      xml::XMLP_ret::XML_OK)
+    return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' lacks the participant profile '",
+                 kParticipantProfile, "'");
+  for (QosClass c : kQosClasses) {
+    eprosima::fastrtps::PublisherAttributes wa;
+    if (xml::XMLProfileManager::fillPublisherAttributes(writer_profile_name(c), wa, false) != xml::XMLP_ret::XML_OK)
+      return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' lacks the data_writer profile '",
+                   writer_profile_name(c), "' (QoS class ", to_string(c), ")");
+    eprosima::fastrtps::SubscriberAttributes ra;
+    if (xml::XMLProfileManager::fillSubscriberAttributes(reader_profile_name(c), ra, false) != xml::XMLP_ret::XML_OK)
+      return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' lacks the data_reader profile '",
+                   reader_profile_name(c), "' (QoS class ", to_string(c), ")");
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status load_profile_file(const std::string& path) {
+  if (path.empty()) return InvalidArgument("DDS profile file: empty path");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' does not exist or is not a regular file");
+  std::string key = std::filesystem::weakly_canonical(path, ec).string();
+  if (ec) key = path;
+
+  std::lock_guard<std::mutex> lock(g_profiles_mu);
+  if (auto it = g_profile_results.find(key); it != g_profile_results.end()) return it->second;
+
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  // The default profiles ($FASTRTPS_DEFAULT_PROFILES_FILE, ./DEFAULT_FASTRTPS_PROFILES.xml) are
+  // read at the first participant anyway; load them now so their errors are ours to report.
+  static const ReturnCode_t defaults_rc = factory->load_profiles();
+  if (defaults_rc != ReturnCode_t::RETCODE_OK) {
+    const char* env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+    return Error(ErrorCode::kInvalidArgument, "Fast DDS default profiles ($FASTRTPS_DEFAULT_PROFILES_FILE = '",
+                 env ? env : "",
+                 "' or ./DEFAULT_FASTRTPS_PROFILES.xml) failed to load: ", return_code_text(defaults_rc()));
+  }
+
+  Status result;
+  const ReturnCode_t rc = factory->load_XML_profiles_file(path);
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    std::string note;
+    if (!g_first_loaded.empty())
+      note = str("; profiles were already loaded from '", g_first_loaded,
+                 "' in this process and profile names are process-wide, so a second file defining them is rejected");
+    result =
+        Error(ErrorCode::kInvalidArgument, "DDS profile file '", path,
+              "' is malformed or defines invalid or duplicate profiles (Fast DDS rejected it: ", return_code_text(rc()),
+              "; its log lines above say where)", note);
+  } else {
+    result = check_expected_profiles(path);
+    if (result.ok() && g_first_loaded.empty()) g_first_loaded = path;
+  }
+  g_profile_results[key] = result;
+  return result;
+}
+
+namespace {
+
+QosSummary summarize(const eprosima::fastrtps::TopicAttributes& topic, bool reliable, bool transient_local) {
+  QosSummary s;
+  s.reliable = reliable;
+  s.transient_local = transient_local;
+  s.keep_all = topic.historyQos.kind == dds::KEEP_ALL_HISTORY_QOS;
+  s.history_depth = topic.historyQos.depth;
+  return s;
+}
+
+}  // namespace
+
+Expected<QosSummary> writer_profile_qos(QosClass qos) {
+  eprosima::fastrtps::PublisherAttributes a;
+  if (xml::XMLProfileManager::fillPublisherAttributes(writer_profile_name(qos), a, false) != xml::XMLP_ret::XML_OK)
+    return Error(ErrorCode::kNotFound, "no data_writer profile '", writer_profile_name(qos), "' is loaded");
+  return summarize(a.topic, a.qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
+                   a.qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+}
+
+Expected<QosSummary> reader_profile_qos(QosClass qos) {
+  eprosima::fastrtps::SubscriberAttributes a;
+  if (xml::XMLProfileManager::fillSubscriberAttributes(reader_profile_name(qos), a, false) != xml::XMLP_ret::XML_OK)
+    return Error(ErrorCode::kNotFound, "no data_reader profile '", reader_profile_name(qos), "' is loaded");
+  return summarize(a.topic, a.qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
+                   a.qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+}
+
+// ---------------------------------------------------------------- participant
+
+Participant::Impl::~Impl() {
+  if (participant == nullptr) return;
+  participant->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+}
+
+Expected<dds::Topic*> Participant::Impl::topic(const detail::EndpointSpec& spec, QosClass* qos_out) {
+  if (spec.topic.empty()) return InvalidArgument("DDS topic name is empty");
+  const auto known = find_topic(spec.topic);
+  if (known && known->type_name != spec.type_name)
+    return InvalidArgument("topic ", spec.topic, " carries ", known->type_name, ", not ", spec.type_name);
+  if (spec.qos) {
+    *qos_out = *spec.qos;
+  } else if (known) {
+    *qos_out = known->qos;
+  } else {
+    return InvalidArgument("topic ", spec.topic,
+                           " is not a threadneedle topic (tn/transport/topics.hpp): give its QoS class");
+  }
+
+  std::lock_guard<std::mutex> lock(mu);
+  if (auto it = topics.find(spec.topic); it != topics.end()) {
+    if (it->second->get_type_name() != spec.type_name)
+      return InvalidArgument("topic ", spec.topic, " already exists with type ", it->second->get_type_name(), ", not ",
+                             spec.type_name);
+    return it->second;
+  }
+  if (participant->find_type(spec.type_name).empty()) {
+    dds::TypeSupport type(spec.make_type());
+    const auto rc = type.register_type(participant);
+    if (rc != ReturnCode_t::RETCODE_OK)
+      return Error(ErrorCode::kInternal, "topic ", spec.topic, ": registering type ", spec.type_name,
+                   " failed: ", return_code_text(rc()));
+  }
+  dds::Topic* t = participant->create_topic(spec.topic, spec.type_name, dds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) return Error(ErrorCode::kInternal, "topic ", spec.topic, ": create_topic failed");
+  topics.emplace(spec.topic, t);
+  return t;
+}
+
+Expected<Participant> Participant::create(const ParticipantOptions& options) {
+  auto domain = resolve_domain_id(options.domain_id);
+  if (!domain) return domain.status();
+  auto file = resolve_profile_file(options.profile_file);
+  if (!file) return file.status();
+  TN_RETURN_IF_ERROR(load_profile_file(*file));
+  register_type_objects();
+
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos qos;
+  auto rc = factory->get_participant_qos_from_profile(std::string(kParticipantProfile), qos);
+  if (rc != ReturnCode_t::RETCODE_OK)
+    return Error(ErrorCode::kNotFound, "DDS profile file '", *file, "': participant profile '", kParticipantProfile,
+                 "' unusable: ", return_code_text(rc()));
+  if (!options.name.empty()) qos.name(options.name);
+
+  auto impl = std::make_shared<Impl>();
+  impl->domain_id = *domain;
+  impl->profile_file = *file;
+  impl->participant = factory->create_participant(static_cast<dds::DomainId_t>(*domain), qos);
+  if (impl->participant == nullptr)
+    return Error(ErrorCode::kFailed, "creating the DDS participant (domain ", *domain, ", profile file '", *file,
+                 "') failed; see the Fast DDS log above");
+  impl->publisher = impl->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  impl->subscriber = impl->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (impl->publisher == nullptr || impl->subscriber == nullptr)
+    return Error(ErrorCode::kFailed, "creating the DDS publisher/subscriber (domain ", *domain, ") failed");
+  log::debug("DDS participant on domain ", *domain, " with profiles from ", *file);
+  return Participant(std::move(impl));
+}
+
+int Participant::domain_id() const { return impl_->domain_id; }
+const std::string& Participant::profile_file() const { return impl_->profile_file; }
+
+}  // namespace tn::transport
