@@ -1,0 +1,3 @@
+// Placeholder until the benchmarks land.
+#include <benchmark/benchmark.h>
+BENCHMARK_MAIN();
