@@ -1,0 +1,149 @@
+// `tn plan`: plan from rest to rest on an obstacle cloud or mesh and write the trajectory JSON.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "args.hpp"
+#include "command.hpp"
+#include "tn/core/clock.hpp"
+#include "tn/core/log.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/map/dual_map.hpp"
+#include "tn/map/pcd.hpp"
+#include "tn/planner/planner.hpp"
+#include "tn/trajectory/json.hpp"
+
+namespace {
+
+using tn::cli::kExitBadInput;
+using tn::cli::kExitFailed;
+using tn::cli::kExitOk;
+
+constexpr const char* kUsage =
+    "usage: tn plan --map WORLD.(pcd|stl) --start x,y,z --goal x,y,z --out TRAJ.json\n"
+    "               [--method mr|han|r3] [--config planner.yaml] [--vehicle vehicle.yaml]\n"
+    "               [--plot TRAJ.png] [--quiet]\n"
+    "Plans from rest at --start to rest at --goal (metres, ENU) on the obstacle cloud (PCD) or mesh\n"
+    "(STL, sampled every 5 cm) and writes the threadneedle.trajectory/1 JSON. Exit 0: planned and\n"
+    "verified; 1: planning failed (the JSON says why); 2: bad input.\n";
+
+int bad(const std::string& msg) {
+  std::fprintf(stderr, "tn plan: %s\n", msg.c_str());
+  return kExitBadInput;
+}
+
+int run_plan(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      std::fputs(kUsage, stdout);
+      return kExitOk;
+    }
+  }
+  auto args = tn::cli::Args::parse(argc, argv, {"map", "start", "goal", "out", "config", "vehicle", "plot", "method"},
+                                   {"quiet"});
+  if (!args) return bad(args.status().message());
+  if (!args->positional().empty()) return bad("unexpected argument '" + args->positional()[0] + "'");
+  auto map_path = args->require("map");
+  if (!map_path) return bad(map_path.status().message());
+  auto out_path = args->require("out");
+  if (!out_path) return bad(out_path.status().message());
+  auto start = args->vec3("start");
+  if (!start) return bad(start.status().message());
+  auto goal = args->vec3("goal");
+  if (!goal) return bad(goal.status().message());
+
+  const std::string vehicle_path = args->get("vehicle", tn::default_vehicle_config_path());
+  auto vehicle = tn::load_vehicle_config(vehicle_path);
+  if (!vehicle) return bad(vehicle.status().message());
+  std::string config_path = args->get("config", tn::find_repo_file("config/planner.yaml"));
+  tn::planner::PlannerOptions options;
+  if (!config_path.empty()) {
+    auto o = tn::planner::load_planner_options(config_path);
+    if (!o) return bad(o.status().message());
+    options = *o;
+  }
+  if (args->has("method")) {
+    auto m = tn::planner::parse_method(args->get("method"));
+    if (!m) return bad("--method: " + m.status().message());
+    options.method = *m;
+  }
+
+  auto cloud = tn::map::load_obstacles(*map_path);
+  if (!cloud) return bad(cloud.status().message());
+  if (cloud->empty()) return bad(*map_path + ": no obstacle points");
+  tn::map::Aabb bounds;
+  for (const auto& p : *cloud) bounds.extend(p);
+  if (options.bounds_set) bounds = options.bounds;
+
+  tn::Stopwatch map_watch;
+  auto maps = tn::map::build_dual_map(*cloud, bounds, *vehicle, options.map);
+  if (!maps) return bad(maps.status().message());
+  const double map_build_s = map_watch.elapsed_s();
+
+  // Start and goal: inside the map and with the level body clear of every obstacle point.
+  const double clear = options.verify.safety_margin_m;
+  for (const auto& [name, p] : {std::pair<const char*, Eigen::Vector3d>{"--start", *start}, {"--goal", *goal}}) {
+    if ((p.array() < bounds.min.array()).any() || (p.array() > bounds.max.array()).any())
+      return bad(tn::str(name, " = (", p.transpose(), ") is outside the map bounds [", bounds.min.transpose(), "] .. [",
+                         bounds.max.transpose(), "]"));
+    std::vector<std::uint32_t> near;
+    maps->points.radius_query(p, vehicle->radius_m + clear, near);
+    for (auto idx : near) {
+      Eigen::Vector3d d = maps->points.points()[idx] - p;
+      d.x() /= vehicle->radius_m + clear;
+      d.y() /= vehicle->radius_m + clear;
+      d.z() /= vehicle->half_height_m + clear;
+      if (d.squaredNorm() <= 1.0)
+        return bad(tn::str(name, " = (", p.transpose(), ") is inside an obstacle: the level body touches point (",
+                           maps->points.points()[idx].transpose(), ")"));
+    }
+  }
+
+  tn::planner::Planner planner(*vehicle, options);
+  tn::traj::State s0, s1;
+  s0.p = *start;
+  s1.p = *goal;
+  const auto result = planner.plan(*maps, s0, s1);
+
+  tn::traj::PlanRecord rec;
+  rec.ok = result.ok;
+  rec.reason = result.reason;
+  rec.planning_time_s = result.planning_time_s;
+  rec.map_build_s = map_build_s;
+  rec.timing_s = result.timing_s;
+  rec.radius = vehicle->radius_m;
+  rec.half_height = vehicle->half_height_m;
+  rec.v_max = vehicle->v_max_mps;
+  rec.a_max = vehicle->a_max_mps2;
+  rec.j_max = vehicle->j_max_mps3;
+  rec.method = tn::planner::to_string(options.method);
+  if (result.ok) rec.traj = result.traj;
+  if (auto st = tn::traj::write_plan_json(*out_path, rec); !st.ok()) return bad(st.message());
+
+  if (!args->has("quiet")) {
+    std::printf("tn plan: %s %s in %.1f ms (map %.1f ms): %zu pieces, %d SE(3), duration %.2f s, length %.2f m\n",
+                tn::planner::to_string(options.method), result.ok ? "planned" : "FAILED",
+                1e3 * result.planning_time_s, 1e3 * map_build_s, result.traj.size(), result.se3_pieces,
+                result.traj.duration(), result.traj.length());
+    for (const auto& seg : result.segments)
+      std::printf("  segment (%.2f %.2f %.2f) -> (%.2f %.2f %.2f): %s %s\n", seg.s.x(), seg.s.y(), seg.s.z(), seg.e.x(),
+                  seg.e.y(), seg.e.z(), seg.decision.c_str(), seg.note.c_str());
+    if (!result.ok) std::printf("  reason: %s\n", result.reason.c_str());
+  }
+  if (args->has("plot")) {
+    const std::string script = tn::find_repo_file("scripts/plot_traj.py");
+    if (script.empty()) {
+      std::fprintf(stderr, "tn plan: scripts/plot_traj.py not found; no plot written\n");
+    } else {
+      const std::string cmd = "python3 '" + script + "' '" + *out_path + "' --map '" + *map_path + "' --out '" +
+                              args->get("plot") + "'";
+      if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "tn plan: plotting failed (%s)\n", cmd.c_str());
+    }
+  }
+  return result.ok ? kExitOk : kExitFailed;
+}
+
+}  // namespace
+
+TN_COMMAND(plan, "plan a trajectory through a world (MR-search, or a baseline)", run_plan);

@@ -1,0 +1,24 @@
+# MR-search planner options (tn plan, tn-planner). Units: SI. Absent keys keep the documented
+# defaults of the options structs (libs/*/include/tn/*/...); unknown keys are rejected.
+method: mr                # mr | han | r3
+segment_pad: 0.5          # [m] padding of colliding runs into LRM-free space
+line_seed_range: 0.0      # [m] d_c of the line seed; 0 -> 2 r
+min_line_seed: 0.3        # [m] shortest line seed
+nominal_speed: 0.0        # [m/s] initial-guess speed; 0 -> v_max / 2
+max_leg: 3.0              # [m] longest straight leg of an R3 corridor chain
+timeout: 60.0             # [s] safety net for one plan
+lqmt:
+  rho: 100.0              # [m^2/s^8] time weight of the global LQMT trajectory
+map:
+  lrm_resolution: 0.0     # [m] 0 -> body radius r
+  hrm_resolution: 0.0     # [m] 0 -> body half-height h
+  inflation_cells: 1
+search:
+  mode: parallel          # parallel | interleaved
+  lrs_max_expansions: 200000
+  hrs_max_expansions: 2000000
+  window_margin: 1.0      # [m]
+  batch_expansions: 256
+  wall_cap: 1.0           # [s] safety net only
+verify:
+  safety_margin: 0.04     # [m] >= covering radius of the obstacle cloud (5 cm sampling -> 3.75 cm)

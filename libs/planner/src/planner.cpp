@@ -1,0 +1,438 @@
+#include "tn/planner/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "line_seed.hpp"
+#include "segments.hpp"
+#include "tn/core/clock.hpp"
+#include "tn/core/log.hpp"
+
+namespace tn::planner {
+
+using Eigen::Vector3d;
+using internal::LineSeed;
+using internal::Segment;
+
+const char* to_string(Method m) {
+  switch (m) {
+    case Method::kMr: return "mr";
+    case Method::kHan: return "han";
+    case Method::kR3: return "r3";
+  }
+  return "?";
+}
+
+Expected<Method> parse_method(const std::string& text) {
+  if (text == "mr") return Method::kMr;
+  if (text == "han") return Method::kHan;
+  if (text == "r3") return Method::kR3;
+  return InvalidArgument("method '", text, "' is not one of mr, han, r3");
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace {
+
+/// Accumulates the wall time of a stage into a timing map on destruction.
+class StageTimer {
+ public:
+  StageTimer(std::map<std::string, double>& t, const char* key) : t_(t), key_(key) {}
+  ~StageTimer() { t_[key_] += sw_.elapsed_s(); }
+
+ private:
+  std::map<std::string, double>& t_;
+  const char* key_;
+  Stopwatch sw_;
+};
+
+optim::HPolytope to_h(const corridor::Polytope& p) { return optim::HPolytope{p.A, p.b}; }
+
+/// Drops consecutive near-duplicate points.
+std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol = 1e-3) {
+  std::vector<Vector3d> out;
+  for (const auto& p : pts) {
+    if (out.empty() || (p - out.back()).norm() > tol) out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+struct Planner::Impl {
+  explicit Impl(const PlannerOptions& o) : mr(o.search) {}
+  search::MrSearch mr;
+};
+
+Planner::Planner(const VehicleConfig& vehicle, const PlannerOptions& options)
+    : vehicle_(vehicle), options_(options), impl_(std::make_unique<Impl>(options)) {}
+Planner::~Planner() = default;
+
+namespace {
+
+/// Everything one plan() call needs, so the helpers below stay short.
+struct Context {
+  const map::DualMap& maps;
+  const VehicleConfig& vehicle;
+  const PlannerOptions& opts;
+  PlanResult& result;
+  double body_clearance = 0;  // r + verifier margin: a sphere this big must be free for R3
+
+  /// True if a sphere of radius r + margin at p touches no obstacle point (and p is in bounds).
+  bool sphere_free(const Vector3d& p) const {
+    return maps.bounds.contains(p) && !maps.points.any_within(p, body_clearance);
+  }
+  bool leg_free(const Vector3d& a, const Vector3d& b) const {
+    const double step = 0.5 * maps.hrm.resolution();
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    for (int i = 0; i <= n; ++i) {
+      if (!sphere_free(a + (b - a) * (static_cast<double>(i) / n))) return false;
+    }
+    return true;
+  }
+  double nominal_speed() const {
+    return opts.nominal_speed_mps > 0 ? opts.nominal_speed_mps : 0.5 * vehicle.v_max_mps;
+  }
+};
+
+/// Greedy shortcut of `path` with sphere-clear straight legs no longer than max_leg_m.
+std::vector<Vector3d> shortcut(const Context& ctx, const std::vector<Vector3d>& path) {
+  if (path.size() <= 2) return path;
+  std::vector<Vector3d> out{path.front()};
+  std::size_t i = 0;
+  while (i + 1 < path.size()) {
+    std::size_t j = i + 1;
+    for (std::size_t k = i + 2; k < path.size(); ++k) {
+      if ((path[k] - path[i]).norm() > ctx.opts.max_leg_m || !ctx.leg_free(path[i], path[k])) break;
+      j = k;
+    }
+    out.push_back(path[j]);
+    i = j;
+  }
+  return out;
+}
+
+/// R3 sub-problem: corridors along the polyline `path` (C-space of the sphere: obstacle points,
+/// polytopes shrunk by r + margin), MINCO with both boundary states fixed.
+Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& raw_path, const traj::State& head,
+                                    const traj::State& tail) {
+  std::vector<Vector3d> path = dedupe(raw_path);
+  if (path.size() < 2) path = {head.p, tail.p};
+  path.front() = head.p;
+  path.back() = tail.p;
+  std::vector<Vector3d> legs;
+  {
+    StageTimer t(ctx.result.timing_s, "corridor");
+    legs = shortcut(ctx, path);
+  }
+  optim::OptimProblem prob;
+  prob.set_vehicle(ctx.vehicle);
+  prob.kind = traj::PieceKind::kR3;
+  prob.head = head;
+  prob.tail = tail;
+  {
+    // C-space of the sphere: every obstacle point is a ball of radius r + margin.
+    StageTimer t(ctx.result.timing_s, "corridor");
+    corridor::CorridorOptions co = ctx.opts.corridor;
+    co.point_margin_m = ctx.body_clearance;
+    for (std::size_t i = 0; i + 1 < legs.size(); ++i) {
+      auto c = corridor::line_corridor(legs[i], legs[i + 1], ctx.maps.points, co);
+      if (!c) return c.status().with_context("R3 corridor");
+      prob.corridors.push_back(to_h(c->poly));
+    }
+  }
+  if (legs.size() > 2) {
+    prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(legs.size() - 2));
+    for (std::size_t i = 1; i + 1 < legs.size(); ++i) prob.initial_waypoints.col(static_cast<Eigen::Index>(i - 1)) = legs[i];
+  }
+  StageTimer t(ctx.result.timing_s, "r3");
+  optim::OptimResult r = optim::optimize(prob, ctx.opts.optim_r3);
+  if (!r.status.ok()) return r.status.with_context("R3 optimisation");
+  if (!r.summary.converged) return Error(ErrorCode::kFailed, "R3 optimisation did not converge: ", r.summary.brief());
+  return r.traj;
+}
+
+struct Se3Block {
+  traj::Trajectory traj;
+  traj::State head, tail;
+  int q_begin = 0, q_end = 0;  // indices into the HRS path
+};
+
+/// Point-seed corridors along path[from..to] so that consecutive ones overlap: each next seed is
+/// the farthest waypoint still inside the current polytope.
+Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int to,
+                   std::vector<corridor::Polytope>& out) {
+  int i = from;
+  while (true) {
+    auto c = corridor::point_corridor(q[i], ctx.maps.points, ctx.opts.corridor);
+    if (!c) return c.status().with_context("SE(3) point corridor");
+    out.push_back(c->poly);
+    if (i >= to) break;
+    int j = i;
+    while (j + 1 <= to && c->poly.contains(q[j + 1], -0.02)) ++j;
+    if (j == to) {
+      break;
+    }
+    i = std::max(j, i + 1);
+  }
+  return Status::Ok();
+}
+
+/// SE(3) sub-problem around the HRS path q. On success the block's ends are waypoints of q that are
+/// free for the sphere (so R3 pieces can join there).
+Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
+  const int n = static_cast<int>(q.size());
+  if (n < 2) return Error(ErrorCode::kFailed, "HRS path too short");
+  const double r = ctx.vehicle.radius_m;
+  const double range = ctx.opts.line_seed_range_m > 0 ? ctx.opts.line_seed_range_m : 2 * r;
+  std::vector<LineSeed> seeds;
+  {
+    StageTimer t(ctx.result.timing_s, "corridor");
+    seeds = internal::line_seeds(q, ctx.maps.hrm_raw, range, ctx.opts.min_line_seed_m);
+  }
+  // The narrow part: from the first to the last narrow waypoint (or the whole path if none).
+  int nb = 0, ne = n - 1;
+  if (!seeds.empty()) {
+    nb = seeds.front().first;
+    ne = seeds.back().last;
+  } else {
+    const auto narrow = internal::narrow_waypoints(q, ctx.maps.hrm_raw, range, nullptr);
+    int f = -1, l = -1;
+    for (int i = 0; i < n; ++i) {
+      if (narrow[i]) {
+        if (f < 0) f = i;
+        l = i;
+      }
+    }
+    if (f >= 0) {
+      nb = f;
+      ne = l;
+    } else {
+      // No narrow place found: the LRM conflict is elsewhere (e.g. a low ceiling); use where the
+      // sphere is not free.
+      for (int i = 0; i < n; ++i) {
+        if (!ctx.sphere_free(q[i])) {
+          if (f < 0) f = i;
+          l = i;
+        }
+      }
+      if (f >= 0) {
+        nb = f;
+        ne = l;
+      }
+    }
+  }
+  // Ends: the nearest waypoints outside the narrow part where the sphere is free.
+  int qb = nb, qe = ne;
+  while (qb > 0 && !ctx.sphere_free(q[qb])) --qb;
+  while (qe < n - 1 && !ctx.sphere_free(q[qe])) ++qe;
+  // Keep a little run-up so the corridors before and after the gap have room.
+  if (!ctx.sphere_free(q[qb]) || !ctx.sphere_free(q[qe]))
+    return Error(ErrorCode::kFailed, "no sphere-free waypoint on the HRS path around the narrow place");
+
+  std::vector<corridor::Polytope> polys;
+  {
+    StageTimer t(ctx.result.timing_s, "corridor");
+    if (!seeds.empty()) {
+      int cursor = qb;
+      for (const LineSeed& s : seeds) {
+        // Index of the waypoint nearest the seed's start and end.
+        auto nearest_index = [&](const Vector3d& p, int lo, int hi) {
+          int best = lo;
+          for (int i = lo; i <= hi; ++i) {
+            if ((q[i] - p).squaredNorm() < (q[best] - p).squaredNorm()) best = i;
+          }
+          return best;
+        };
+        const int ia = nearest_index(s.a(), cursor, qe);
+        const int ib = nearest_index(s.b(), ia, qe);
+        auto p1 = corridor::point_corridor(s.a(), ctx.maps.points, ctx.opts.corridor);
+        auto p2 = corridor::line_corridor(s.a(), s.b(), ctx.maps.points, ctx.opts.corridor);
+        auto p3 = corridor::point_corridor(s.b(), ctx.maps.points, ctx.opts.corridor);
+        if (!p1 || !p2 || !p3) return Error(ErrorCode::kFailed, "line-seed corridors failed");
+        // Lead-in from the block start (or the previous seed) to P1.
+        if (!p1->poly.contains(q[cursor], -0.02)) {
+          std::vector<corridor::Polytope> lead;
+          TN_RETURN_IF_ERROR(chain_along(ctx, q, cursor, std::max(cursor, ia - 1), lead));
+          polys.insert(polys.end(), lead.begin(), lead.end());
+        }
+        polys.push_back(p1->poly);
+        polys.push_back(p2->poly);
+        polys.push_back(p3->poly);
+        cursor = std::min(ib + 1, qe);
+      }
+      if (!polys.back().contains(q[qe], -0.02)) {
+        std::vector<corridor::Polytope> tail;
+        TN_RETURN_IF_ERROR(chain_along(ctx, q, cursor, qe, tail));
+        polys.insert(polys.end(), tail.begin(), tail.end());
+      }
+    } else {
+      TN_RETURN_IF_ERROR(chain_along(ctx, q, qb, qe, polys));
+    }
+  }
+
+  optim::OptimProblem prob;
+  prob.set_vehicle(ctx.vehicle);
+  prob.kind = traj::PieceKind::kSE3;
+  prob.head.p = q[qb];
+  prob.tail.p = q[qe];
+  const double v_nom = ctx.nominal_speed();
+  const Vector3d dh = (q[std::min(qb + 1, n - 1)] - q[std::max(qb - 1, 0)]);
+  const Vector3d dt = (q[std::min(qe + 1, n - 1)] - q[std::max(qe - 1, 0)]);
+  prob.head.v = dh.norm() > 1e-9 ? Vector3d(dh.normalized() * v_nom) : Vector3d::Zero();
+  prob.tail.v = dt.norm() > 1e-9 ? Vector3d(dt.normalized() * v_nom) : Vector3d::Zero();
+  prob.free_head_vaj = true;
+  prob.free_tail_vaj = true;
+  for (const auto& p : polys) prob.corridors.push_back(to_h(p));
+
+  Se3Block block;
+  {
+    StageTimer t(ctx.result.timing_s, "se3");
+    optim::OptimResult res = optim::optimize(prob, ctx.opts.optim_se3);
+    if (!res.status.ok()) return res.status.with_context("SE(3) optimisation");
+    if (!res.summary.converged)
+      return Error(ErrorCode::kFailed, "SE(3) optimisation did not converge: ", res.summary.brief());
+    block.traj = res.traj;
+  }
+  {
+    StageTimer t(ctx.result.timing_s, "verify");
+    const verify::VerifyReport rep = verify::verify(block.traj, ctx.maps.points, ctx.vehicle, ctx.opts.verify);
+    if (!rep.ok) return Error(ErrorCode::kFailed, "SE(3) piece rejected by the verifier: ", rep.summary());
+  }
+  block.head = block.traj.state(0);
+  block.tail = block.traj.state(block.traj.duration());
+  block.q_begin = qb;
+  block.q_end = qe;
+  return block;
+}
+
+/// Samples the global trajectory between two times every ~step metres (both ends excluded).
+void append_samples(const traj::Trajectory& g, double t0, double t1, double step, std::vector<Vector3d>& out) {
+  if (t1 <= t0) return;
+  const double len = (g.position(t1) - g.position(t0)).norm() + 1e-9;
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  for (int i = 1; i < n; ++i) out.push_back(g.position(t0 + (t1 - t0) * i / n));
+}
+
+}  // namespace
+
+PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, const traj::State& goal) {
+  Stopwatch total;
+  PlanResult result;
+  for (const char* k : {"lqmt", "search", "corridor", "se3", "r3", "verify"}) result.timing_s[k] = 0.0;
+  // The optimiser's faces keep the verifier's margin (plus a little) between body and obstacles.
+  PlannerOptions opts = options_;
+  const double face_margin = options_.verify.safety_margin_m + options_.corridor_margin_m;
+  opts.optim_se3.corridor_margin_m = std::max(opts.optim_se3.corridor_margin_m, face_margin);
+  Context ctx{maps, vehicle_, opts, result};
+  ctx.body_clearance = vehicle_.radius_m + options_.verify.safety_margin_m;
+  auto fail = [&](const std::string& why) {
+    result.ok = false;
+    result.reason = why;
+    result.traj = traj::Trajectory();
+    result.planning_time_s = total.elapsed_s();
+    return result;
+  };
+
+  // 1. Global obstacle-free trajectory and its colliding segments.
+  traj::Trajectory global;
+  std::vector<Segment> segments;
+  {
+    StageTimer t(result.timing_s, "lqmt");
+    traj::KinematicLimits lim{vehicle_.v_max_mps, vehicle_.a_max_mps2, vehicle_.j_max_mps3};
+    traj::LqmtFeasibleOptions lo;
+    lo.lqmt = options_.lqmt;
+    auto piece = traj::lqmt_feasible(start, goal, lim, lo);
+    if (!piece) return fail("global LQMT trajectory: " + piece.status().message());
+    global.append(*piece);
+    internal::SegmentOptions so;
+    so.step_m = 0.5 * maps.hrm.resolution();
+    so.pad_m = options_.segment_pad_m;
+    segments = internal::colliding_segments(global, maps.lrm, so);
+  }
+
+  // 2–3. Decide every segment; solve SE(3) blocks; collect the R3 polylines between them.
+  std::vector<std::vector<Vector3d>> chunks(1, std::vector<Vector3d>{start.p});
+  std::vector<Se3Block> blocks;
+  const double sample_step = 0.5;
+  double t_cursor = 0.0;
+  for (std::size_t si = 0; si < segments.size(); ++si) {
+    const Segment& seg = segments[si];
+    SegmentReport rep;
+    rep.s = seg.s;
+    rep.e = seg.e;
+    append_samples(global, t_cursor, seg.t_begin, sample_step, chunks.back());
+    if (!seg.from_start) chunks.back().push_back(seg.s);
+    Expected<search::MrDecision> dec = Status(ErrorCode::kInternal, "not searched");
+    {
+      StageTimer t(result.timing_s, "search");
+      dec = impl_->mr.search(maps.hrm, maps.lrm, seg.s, seg.e);
+    }
+    if (!dec) return fail(str("segment ", si, ": ", dec.status().message()));
+    if (dec->winner == search::Winner::kNone) {
+      rep.decision = "failed";
+      rep.note = dec->reason;
+      result.segments.push_back(rep);
+      return fail(str("segment ", si, " (", seg.s.transpose(), ") -> (", seg.e.transpose(), "): no path: ", dec->reason));
+    }
+    if (dec->winner == search::Winner::kLRS) {
+      rep.decision = "R3";
+      chunks.back().insert(chunks.back().end(), dec->path.begin(), dec->path.end());
+    } else {
+      auto block = solve_se3(ctx, dec->path);
+      if (block) {
+        rep.decision = "SE3";
+        const auto& q = dec->path;
+        chunks.back().insert(chunks.back().end(), q.begin(), q.begin() + block->q_begin + 1);
+        chunks.emplace_back(q.begin() + block->q_end, q.end());
+        blocks.push_back(std::move(*block));
+      } else {
+        rep.decision = "SE3->R3";
+        rep.note = block.status().message();
+        Expected<std::vector<Vector3d>> lrs = Status(ErrorCode::kInternal, "LRS not resumable");
+        {
+          StageTimer t(result.timing_s, "search");
+          if (impl_->mr.lrs_resumable()) lrs = impl_->mr.wake_lrs();
+        }
+        if (!lrs) {
+          result.segments.push_back(rep);
+          return fail(str("segment ", si, ": SE(3) failed (", block.status().message(), ") and the woken LRS found no detour (",
+                          lrs.status().message(), ")"));
+        }
+        chunks.back().insert(chunks.back().end(), lrs->begin(), lrs->end());
+      }
+    }
+    result.segments.push_back(rep);
+    if (!seg.to_goal) chunks.back().push_back(seg.e);
+    t_cursor = seg.t_end;
+  }
+  append_samples(global, t_cursor, global.duration(), sample_step, chunks.back());
+  chunks.back().push_back(goal.p);
+
+  // 4. R3 sub-problems between the SE(3) blocks, with the blocks' end states as boundaries.
+  traj::Trajectory out;
+  for (std::size_t c = 0; c < chunks.size(); ++c) {
+    const traj::State head = c == 0 ? start : blocks[c - 1].tail;
+    const traj::State tail = c == blocks.size() ? goal : blocks[c].head;
+    auto r3 = solve_r3(ctx, chunks[c], head, tail);
+    if (!r3) return fail(str("R3 sub-problem ", c, ": ", r3.status().message()));
+    out.append(*r3);
+    if (c < blocks.size()) {
+      out.append(blocks[c].traj);
+      result.se3_pieces += static_cast<int>(blocks[c].traj.size());
+    }
+  }
+
+  // 5. The whole trajectory must pass the verifier.
+  {
+    StageTimer t(result.timing_s, "verify");
+    const verify::VerifyReport rep = verify::verify(out, maps.points, vehicle_, options_.verify);
+    if (!rep.ok) return fail("verifier rejected the trajectory: " + rep.summary());
+  }
+  result.ok = true;
+  result.traj = std::move(out);
+  result.planning_time_s = total.elapsed_s();
+  return result;
+}
+
+}  // namespace tn::planner

@@ -1,0 +1,86 @@
+#include "segments.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tn::planner::internal {
+
+std::vector<Segment> colliding_segments(const traj::Trajectory& global, const map::VoxelGrid& lrm,
+                                        const SegmentOptions& opts) {
+  std::vector<Segment> out;
+  const double T = global.duration();
+  if (T <= 0) return out;
+  // Time step from the peak speed so that consecutive samples are at most step_m apart.
+  double v_peak = 1e-3;
+  for (int i = 0; i <= 200; ++i) v_peak = std::max(v_peak, global.velocity(T * i / 200.0).norm());
+  const double dt = opts.step_m / (1.05 * v_peak);
+  const int n = std::max(2, static_cast<int>(std::ceil(T / dt)) + 1);
+  std::vector<double> ts(n);
+  std::vector<char> hit(n);
+  for (int i = 0; i < n; ++i) {
+    ts[i] = T * i / (n - 1);
+    hit[i] = lrm.occupied(global.position(ts[i]));
+  }
+  const int pad = static_cast<int>(std::ceil(opts.pad_m / opts.step_m));
+  int i = 0;
+  while (i < n) {
+    if (!hit[i]) {
+      ++i;
+      continue;
+    }
+    int a = i, b = i;
+    while (b + 1 < n && hit[b + 1]) ++b;
+    i = b + 1;
+    // Pad: step back to the first free sample, then `pad` more samples while they stay free.
+    int lo = a - 1, hi = b + 1;
+    for (int k = 0; k < pad && lo - 1 >= 0 && !hit[lo - 1]; ++k) --lo;
+    for (int k = 0; k < pad && hi + 1 < n && !hit[hi + 1]; ++k) ++hi;
+    Segment s;
+    s.from_start = lo < 0;
+    s.to_goal = hi >= n;
+    lo = std::max(lo, 0);
+    hi = std::min(hi, n - 1);
+    s.t_begin = ts[lo];
+    s.t_end = ts[hi];
+    if (!out.empty() && s.t_begin <= out.back().t_end) {  // padding overlaps: merge
+      out.back().t_end = s.t_end;
+      out.back().to_goal = s.to_goal;
+    } else {
+      out.push_back(s);
+    }
+  }
+  for (auto& s : out) {
+    s.s = global.position(s.t_begin);
+    s.e = global.position(s.t_end);
+  }
+  return out;
+}
+
+bool segment_free(const map::VoxelGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step_m) {
+  const double len = (b - a).norm();
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step_m)));
+  for (int i = 0; i <= n; ++i) {
+    if (grid.occupied(Eigen::Vector3d(a + (b - a) * (static_cast<double>(i) / n)))) return false;
+  }
+  return true;
+}
+
+std::vector<Eigen::Vector3d> simplify_path(const std::vector<Eigen::Vector3d>& path, const map::VoxelGrid& grid,
+                                           double step_m, double max_leg_m) {
+  if (path.size() <= 2) return path;
+  std::vector<Eigen::Vector3d> out{path.front()};
+  std::size_t i = 0;
+  while (i + 1 < path.size()) {
+    // Extend the leg from vertex i while it stays free and shorter than max_leg_m.
+    std::size_t j = i + 1;
+    for (std::size_t k = i + 2; k < path.size(); ++k) {
+      if ((path[k] - path[i]).norm() > max_leg_m || !segment_free(grid, path[i], path[k], step_m)) break;
+      j = k;
+    }
+    out.push_back(path[j]);
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace tn::planner::internal

@@ -1,0 +1,89 @@
+// `tn plan` as a user runs it: exit codes and one readable line on stderr for every bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "tn/map/mesh.hpp"
+#include "tn/map/pcd.hpp"
+
+namespace {
+
+const std::string kTn = std::string(TN_BINARY_DIR) + "/bin/tn";
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+Run run(const std::string& args) {
+  const std::string dir = ::testing::TempDir();
+  const std::string o = dir + "cli_out.txt", e = dir + "cli_err.txt";
+  const int st = std::system((kTn + " " + args + " >" + o + " 2>" + e).c_str());
+  Run r;
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+class PlanCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = ::testing::TempDir();
+    // A room with a free middle: a box obstacle in a closed 8 x 3 x 3 m room.
+    tn::map::TriangleMesh m = tn::map::make_room(tn::map::Aabb{Eigen::Vector3d(0, -1.5, 0), Eigen::Vector3d(8, 1.5, 3)}, 1.0);
+    m.append(tn::map::make_box(tn::map::Aabb{Eigen::Vector3d(3.8, -0.5, 0), Eigen::Vector3d(4.2, 0.5, 3)}, 0.5));
+    ASSERT_TRUE(tn::map::save_stl(dir_ + "room.stl", m).ok());
+    ASSERT_TRUE(tn::map::save_pcd(dir_ + "room.pcd", tn::map::sample_surface(m, 0.05)).ok());
+    std::ofstream(dir_ + "garbage.pcd") << "this is not a point cloud\n";
+    std::ofstream(dir_ + "bad_planner.yaml") << "search:\n  mode: fastest\n";
+  }
+  static std::string dir_;
+
+  void expect_bad_input(const std::string& args, const std::string& needle) {
+    const Run r = run(args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+    // Exactly one line.
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+};
+std::string PlanCli::dir_;
+
+TEST_F(PlanCli, PlansAndWritesJson) {
+  const Run r = run("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 7,0,1.5 --out " + dir_ + "t.json");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const std::string json = slurp(dir_ + "t.json");
+  EXPECT_NE(json.find("\"format\": \"threadneedle.trajectory/1\""), std::string::npos);
+  EXPECT_NE(json.find("\"status\": \"ok\""), std::string::npos);
+}
+
+TEST_F(PlanCli, BadInputsExitTwoWithOneLine) {
+  const std::string ok_args = " --start 1,0,1.5 --goal 7,0,1.5 --out " + dir_ + "x.json";
+  expect_bad_input("plan --start 1,0,1.5 --goal 7,0,1.5 --out " + dir_ + "x.json", "--map");
+  expect_bad_input("plan --map /nonexistent/w.pcd" + ok_args, "/nonexistent/w.pcd");
+  expect_bad_input("plan --map " + dir_ + "garbage.pcd" + ok_args, "garbage.pcd");
+  expect_bad_input("plan --map " + dir_ + "room.pcd --start 1,0 --goal 7,0,1.5 --out " + dir_ + "x.json", "--start");
+  expect_bad_input("plan --map " + dir_ + "room.pcd --start a,b,c --goal 7,0,1.5 --out " + dir_ + "x.json", "--start");
+  expect_bad_input("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 4,0,1.5 --out " + dir_ + "x.json",
+                   "inside an obstacle");
+  expect_bad_input("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 40,0,1.5 --out " + dir_ + "x.json",
+                   "outside the map");
+  expect_bad_input("plan --map " + dir_ + "room.pcd" + ok_args + " --config " + dir_ + "bad_planner.yaml",
+                   "search.mode = fastest");
+  expect_bad_input("plan --map " + dir_ + "room.pcd" + ok_args + " --config /nonexistent/p.yaml", "/nonexistent/p.yaml");
+  expect_bad_input("plan --map " + dir_ + "room.pcd" + ok_args + " --method fastest", "--method");
+  expect_bad_input("plan --map " + dir_ + "room.pcd" + ok_args + " --bogus 3", "--bogus");
+}
+
+}  // namespace

@@ -1,0 +1,140 @@
+// End-to-end tests of the MR-search planner on generated worlds (tuning seeds 0–99 only).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tn/core/vehicle.hpp"
+#include "tn/map/dual_map.hpp"
+#include "tn/map/mesh.hpp"
+#include "tn/map/world.hpp"
+#include "tn/planner/planner.hpp"
+
+namespace {
+
+using Eigen::Vector3d;
+using tn::planner::PlannerOptions;
+using tn::planner::PlanResult;
+
+struct Fixture {
+  tn::VehicleConfig vehicle;
+  PlannerOptions options;
+  Fixture() {
+    auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
+    EXPECT_TRUE(v.ok()) << v.status().message();
+    if (v) vehicle = *v;
+    auto o = tn::planner::load_planner_options(std::string(TN_SOURCE_DIR) + "/config/planner.yaml");
+    EXPECT_TRUE(o.ok()) << o.status().message();
+    if (o) options = *o;
+  }
+  PlanResult plan(const tn::map::TriangleMesh& mesh, const tn::map::Aabb& bounds, const Vector3d& a,
+                  const Vector3d& b) {
+    const auto cloud = tn::map::sample_surface(mesh, 0.05);
+    auto maps = tn::map::build_dual_map(cloud, bounds, vehicle, options.map);
+    EXPECT_TRUE(maps.ok()) << maps.status().message();
+    tn::planner::Planner planner(vehicle, options);
+    tn::traj::State s, g;
+    s.p = a;
+    g.p = b;
+    return planner.plan(*maps, s, g);
+  }
+};
+
+/// The kind of the piece flying at time t.
+tn::traj::PieceKind kind_at(const tn::traj::Trajectory& t, double time) {
+  return t.pieces()[t.locate(time).first].kind;
+}
+
+/// Every gap's wall plane is crossed while an SE(3) piece flies.
+void expect_gaps_crossed_by_se3(const tn::traj::Trajectory& traj, const std::vector<tn::map::Gap>& gaps) {
+  const double T = traj.duration();
+  for (const auto& gap : gaps) {
+    bool crossed = false;
+    for (double t = 0; t < T; t += 0.002) {
+      const double x0 = traj.position(t).x() - gap.center.x();
+      const double x1 = traj.position(std::min(T, t + 0.002)).x() - gap.center.x();
+      if (x0 <= 0 && x1 > 0) {
+        crossed = true;
+        EXPECT_EQ(kind_at(traj, t), tn::traj::PieceKind::kSE3) << "gap at x = " << gap.center.x();
+        // The centre passes inside the hole.
+        const Vector3d p = traj.position(t);
+        const Vector3d d = p - gap.center;
+        EXPECT_LT(std::fabs(d.dot(gap.short_axis())), 0.5 * gap.width);
+        EXPECT_LT(std::fabs(d.dot(gap.long_axis())), 0.5 * gap.length);
+      }
+    }
+    EXPECT_TRUE(crossed) << "gap at x = " << gap.center.x() << " never crossed";
+  }
+}
+
+class MazeTest : public ::testing::TestWithParam<std::pair<int, int>> {};
+
+TEST_P(MazeTest, SucceedsVerifiesAndCrossesEveryGapInSe3) {
+  const auto [walls, seed] = GetParam();
+  Fixture f;
+  tn::map::MazeOptions mo;
+  mo.walls = walls;
+  auto world = tn::map::make_maze(static_cast<std::uint64_t>(seed), mo);
+  ASSERT_TRUE(world.ok()) << world.status().message();
+  const PlanResult r = f.plan(world->mesh, world->bounds, world->start, world->goal);
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_GE(r.se3_pieces, walls);
+  EXPECT_NEAR((r.traj.position(0) - world->start).norm(), 0, 1e-6);
+  EXPECT_NEAR((r.traj.position(r.traj.duration()) - world->goal).norm(), 0, 1e-6);
+  expect_gaps_crossed_by_se3(r.traj, world->gaps);
+}
+
+INSTANTIATE_TEST_SUITE_P(Walls, MazeTest,
+                         ::testing::Values(std::pair{1, 1}, std::pair{1, 7}, std::pair{5, 2}, std::pair{10, 3}),
+                         [](const auto& param_info) {
+                           return "walls" + std::to_string(param_info.param.first) + "_seed" +
+                                  std::to_string(param_info.param.second);
+                         });
+
+/// A closed room 8 x 3 x 3 m with one wall across it at x = 4 holding one hole.
+tn::map::TriangleMesh room_with_hole(double length, double width, double tilt_rad) {
+  tn::map::Aabb box{Vector3d(0, -1.5, 0), Vector3d(8, 1.5, 3)};
+  tn::map::TriangleMesh mesh = tn::map::make_room(box, 1.0);
+  auto wall = tn::map::make_wall_with_gap(4.0, 0.1, Eigen::Vector2d(-1.5, 0), Eigen::Vector2d(1.5, 3),
+                                          Eigen::Vector2d(0, 1.5), length, width, tilt_rad);
+  EXPECT_TRUE(wall.ok()) << wall.status().message();
+  mesh.append(*wall);
+  return mesh;
+}
+
+TEST(Planner, SlotNarrowerThanTheBodyFailsCleanlyWithReason) {
+  Fixture f;
+  const auto mesh = room_with_hole(0.8, 0.12, 0.3);  // 0.12 m < 2h = 0.16 m
+  const auto r = f.plan(mesh, mesh.bounds(), Vector3d(2, 0, 1.5), Vector3d(6, 0, 1.5));
+  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.reason.empty());
+  EXPECT_TRUE(r.traj.empty());
+  EXPECT_NE(r.reason.find("segment"), std::string::npos) << r.reason;
+}
+
+TEST(Planner, OpeningWideEnoughForTheSphereNeedsNoSe3) {
+  Fixture f;
+  const auto mesh = room_with_hole(1.0, 0.9, 0.0);  // 0.9 m > 2r + margins
+  const auto r = f.plan(mesh, mesh.bounds(), Vector3d(2, 0.2, 1.2), Vector3d(6, -0.2, 1.7));
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_EQ(r.se3_pieces, 0);
+  for (const auto& p : r.traj.pieces()) EXPECT_EQ(p.kind, tn::traj::PieceKind::kR3);
+}
+
+TEST(Planner, TiltedSlotIsPassedWithAttitude) {
+  Fixture f;
+  const auto mesh = room_with_hole(0.8, 0.40, M_PI / 4);  // 45°, 0.40 m wide
+  const auto r = f.plan(mesh, mesh.bounds(), Vector3d(2, 0, 1.5), Vector3d(6, 0, 1.5));
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_GE(r.se3_pieces, 1);
+}
+
+TEST(Planner, OfficeQuerySucceedsAndVerifies) {
+  Fixture f;
+  auto world = tn::map::make_office(std::string(TN_SOURCE_DIR) + "/data/worlds/office/office.stl");
+  ASSERT_TRUE(world.ok()) << world.status().message();
+  const PlanResult r = f.plan(world->mesh, world->bounds, world->start, world->goal);
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_GT(r.traj.length(), 20.5);
+}
+
+}  // namespace
