@@ -1,0 +1,359 @@
+#include "tn/verify/verify.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "tn/trajectory/flatness.hpp"
+#include "tn/trajectory/poly.hpp"
+
+namespace tn::verify {
+namespace {
+
+using traj::Piece;
+using traj::PieceKind;
+
+constexpr double kLookahead = 1.0;  // nearest-point search beyond the body for clearance skipping [m]
+
+int severity(Violation::Kind k) {  // smaller is worse
+  switch (k) {
+    case Violation::kMalformed:
+      return 0;
+    case Violation::kContinuity:
+      return 1;
+    case Violation::kCollision:
+      return 2;
+    case Violation::kOutOfBounds:
+      return 3;
+    case Violation::kThrust:
+      return 4;
+    case Violation::kBodyRate:
+      return 5;
+    case Violation::kSpeed:
+      return 6;
+    case Violation::kAccel:
+      return 7;
+    case Violation::kJerk:
+      return 8;
+  }
+  return 9;
+}
+
+std::string vec(const Eigen::Vector3d& v) { return str("(", v.x(), ", ", v.y(), ", ", v.z(), ")"); }
+
+struct Checker {
+  const VerifierOptions& opts;
+  VerifyReport& rep;
+
+  bool stop() const { return opts.stop_at_first_violation && rep.worst.has_value(); }
+
+  void add(Violation::Kind kind, double t, int piece, const Eigen::Vector3d& where, double amount,
+           std::string message) {
+    ++rep.counts[kind];
+    if (rep.worst) {
+      const int s = severity(kind), w = severity(rep.worst->kind);
+      if (s > w || (s == w && !(amount > rep.worst->amount))) return;
+    }
+    rep.worst = Violation{kind, t, where, amount, piece, std::move(message)};
+  }
+};
+
+// Per-thread scratch, reused across calls: the verifier allocates nothing once warm.
+struct Scratch {
+  std::vector<double> times, crit;
+  std::vector<std::uint32_t> near;
+};
+Scratch& scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+}  // namespace
+
+const char* to_string(Violation::Kind kind) {
+  switch (kind) {
+    case Violation::kCollision:
+      return "collision";
+    case Violation::kSpeed:
+      return "speed";
+    case Violation::kAccel:
+      return "acceleration";
+    case Violation::kJerk:
+      return "jerk";
+    case Violation::kThrust:
+      return "thrust";
+    case Violation::kBodyRate:
+      return "body rate";
+    case Violation::kContinuity:
+      return "continuity";
+    case Violation::kOutOfBounds:
+      return "out of bounds";
+    case Violation::kMalformed:
+      return "malformed";
+  }
+  return "?";
+}
+
+Status VerifierOptions::load(const ConfigNode& node) {
+  TN_RETURN_IF_ERROR(node.get("safety_margin", safety_margin_m, Range::Closed(0, 1), "m"));
+  TN_RETURN_IF_ERROR(node.get("max_step", max_step_m, Range::OpenClosed(0, 1), "m"));
+  TN_RETURN_IF_ERROR(node.get("continuity_tol", continuity_tol, Range::Closed(0, 1), ""));
+  TN_RETURN_IF_ERROR(node.get("check_limits", check_limits));
+  TN_RETURN_IF_ERROR(node.get("limit_rel_tol", limit_rel_tol, Range::Closed(0, 1), ""));
+  TN_RETURN_IF_ERROR(node.get("min_samples_per_piece", min_samples_per_piece, Range::Closed(2, 100000)));
+  TN_RETURN_IF_ERROR(node.get("clearance_skipping", clearance_skipping));
+  TN_RETURN_IF_ERROR(node.get("stop_at_first_violation", stop_at_first_violation));
+  TN_RETURN_IF_ERROR(node.get("max_samples", max_samples, Range::Closed(1000, 1e9)));
+  TN_RETURN_IF_ERROR(node.get("yaw_v_min", yaw_v_min_mps, Range::OpenClosed(0, 10), "m/s"));
+  return Status::Ok();
+}
+
+std::string VerifyReport::summary() const {
+  std::string s;
+  if (ok) {
+    s = str("ok: ", samples, " samples, ", collision_queries, " collision queries over ", duration_s, " s; max |v| ",
+            max_speed, " m/s, |a| ", max_accel, " m/s^2, |j| ", max_jerk, " m/s^3, thrust [", min_thrust, ", ",
+            max_thrust, "] m/s^2, body rate ", max_body_rate, " rad/s");
+    if (std::isfinite(min_clearance)) s += str(", min clearance ", min_clearance, " m");
+    return s;
+  }
+  if (!worst) return "failed (no violation recorded)";
+  s = str(to_string(worst->kind), " at t = ", worst->t, " s (piece ", worst->piece, "), p = ", vec(worst->where), ": ",
+          worst->message);
+  std::string others;
+  for (int k = 0; k < Violation::kNumKinds; ++k) {
+    if (counts[k] == 0) continue;
+    others += str(others.empty() ? "" : ", ", to_string(static_cast<Violation::Kind>(k)), " ", counts[k]);
+  }
+  return s + " [violating instants: " + others + "; " + std::to_string(samples) + " samples]";
+}
+
+VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& obstacles, const VehicleConfig& vehicle,
+                    const VerifierOptions& opts, const map::VoxelGrid* bounds_grid) {
+  VerifyReport rep;
+  rep.min_clearance = std::numeric_limits<double>::infinity();
+  Checker chk{opts, rep};
+  const auto& pieces = trajectory.pieces();
+  const int n = static_cast<int>(pieces.size());
+
+  // --- well-formedness: nothing else is meaningful on a malformed trajectory.
+  if (pieces.empty()) {
+    chk.add(Violation::kMalformed, 0, -1, Eigen::Vector3d::Zero(), 0, "empty trajectory");
+    return rep;
+  }
+  double total = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const Piece& p = pieces[i];
+    if (!(p.duration > 0) || !std::isfinite(p.duration)) {
+      chk.add(Violation::kMalformed, total, i, Eigen::Vector3d::Zero(), 0,
+              str("piece ", i, " has duration ", p.duration, " s (must be finite and > 0)"));
+    } else if (!p.coeffs.allFinite()) {
+      chk.add(Violation::kMalformed, total, i, Eigen::Vector3d::Zero(), 0,
+              str("piece ", i, " has non-finite coefficients"));
+    } else {
+      total += p.duration;
+    }
+  }
+  rep.duration_s = total;
+  if (rep.worst) return rep;
+
+  // --- continuity of p, v, a, j at the joints.
+  static constexpr const char* kDeriv[4] = {"position", "velocity", "acceleration", "jerk"};
+  static constexpr const char* kUnit[4] = {"m", "m/s", "m/s^2", "m/s^3"};
+  double t_joint = 0.0;
+  for (int i = 0; i + 1 < n && !chk.stop(); ++i) {
+    t_joint += pieces[i].duration;
+    for (int d = 0; d < 4; ++d) {
+      const Eigen::Vector3d e = pieces[i].derivative(pieces[i].duration, d), s = pieces[i + 1].derivative(0.0, d);
+      const double jump = (e - s).norm();
+      if (jump > opts.continuity_tol * (1.0 + std::max(e.norm(), s.norm()))) {
+        chk.add(Violation::kContinuity, t_joint, i + 1, s, jump,
+                str(kDeriv[d], " jumps by ", jump, " ", kUnit[d], " between pieces ", i, " and ", i + 1));
+      }
+    }
+  }
+  if (chk.stop()) return rep;
+
+  // --- per-piece sampling: limits, bounds, collision.
+  const double R = vehicle.radius_m + opts.safety_margin_m;        // bounding sphere / R3 sphere
+  const double Rh = vehicle.half_height_m + opts.safety_margin_m;  // ellipsoid half-height
+  const double inv_R2 = 1.0 / (R * R), inv_Rh2 = 1.0 / (Rh * Rh);
+  const double tol = opts.limit_rel_tol;
+  const Eigen::Vector3d g_e3(0, 0, kGravity);
+  Eigen::Vector3d box_lo = Eigen::Vector3d::Zero(), box_hi = Eigen::Vector3d::Zero();
+  if (bounds_grid) {
+    box_lo = bounds_grid->origin();
+    box_hi = bounds_grid->max_corner();
+  }
+  Scratch& sc = scratch();
+  const double vmin2 = opts.yaw_v_min_mps * opts.yaw_v_min_mps;
+  // Heading held at low speed: initially the first tangent heading of the trajectory.
+  double heading = traj::tangent_yaw(trajectory, 0.0, 0.0, {opts.yaw_v_min_mps, 0.01}).yaw;
+  rep.min_thrust = std::numeric_limits<double>::infinity();
+  long long sample_budget = opts.max_samples;
+
+  double t0 = 0.0;
+  for (int i = 0; i < n && !chk.stop(); t0 += pieces[i].duration, ++i) {
+    const Piece& pc = pieces[i];
+    const double T = pc.duration;
+    const bool se3 = pc.kind == PieceKind::kSE3;
+    const double vmax = traj::poly::max_derivative_norm(pc, 1);
+    // Sample times: a uniform grid fine enough for max_step, merged with the extremal instants.
+    const double travel = vmax * T;
+    long long nseg = std::max<long long>(opts.min_samples_per_piece - 1,
+                                         static_cast<long long>(std::ceil(travel / opts.max_step_m)));
+    if (nseg + 1 > sample_budget) {
+      chk.add(Violation::kMalformed, t0, i, pc.position(0), 0,
+              str("piece ", i, " would need ", nseg + 1, " samples (", travel, " m of travel): over max_samples"));
+      break;
+    }
+    sample_budget -= nseg + 1;
+    sc.times.clear();
+    if (opts.check_limits) {
+      for (int d = 1; d <= 3; ++d) {
+        traj::poly::norm_critical_times(pc, d, Eigen::Vector3d::Zero(), sc.crit);
+        sc.times.insert(sc.times.end(), sc.crit.begin(), sc.crit.end());
+      }
+      traj::poly::norm_critical_times(pc, 2, g_e3, sc.crit);  // thrust extrema
+      sc.times.insert(sc.times.end(), sc.crit.begin(), sc.crit.end());
+      std::sort(sc.times.begin(), sc.times.end());
+    }
+    const std::size_t ncrit = sc.times.size();
+    // Merge the uniform grid (generated on the fly) with the sorted critical times.
+    std::size_t ci = 0;
+    long long gi = 0;
+    double safe_until = -1.0;  // local time up to which the bounding sphere is proven free
+    double last_t = -1.0;
+    const double inv_vmax = vmax > 0 ? 1.0 / vmax : std::numeric_limits<double>::infinity();
+    while (!chk.stop()) {
+      const double tg = gi <= nseg ? (gi == nseg ? T : T * static_cast<double>(gi) / static_cast<double>(nseg))
+                                   : std::numeric_limits<double>::infinity();
+      const double tc = ci < ncrit ? sc.times[ci] : std::numeric_limits<double>::infinity();
+      double t;
+      if (tg <= tc) {
+        t = tg;
+        ++gi;
+      } else {
+        t = tc;
+        ++ci;
+      }
+      if (!std::isfinite(t)) break;
+      if (t == last_t) continue;
+      last_t = t;
+      ++rep.samples;
+      const traj::State st = pc.state(t);
+      const double tglob = t0 + t;
+
+      if (opts.check_limits) {
+        const double v = st.v.norm(), a = st.a.norm(), j = st.j.norm();
+        const Eigen::Vector3d f = st.a + g_e3;
+        const double thrust = f.norm();
+        rep.max_speed = std::max(rep.max_speed, v);
+        rep.max_accel = std::max(rep.max_accel, a);
+        rep.max_jerk = std::max(rep.max_jerk, j);
+        rep.max_thrust = std::max(rep.max_thrust, thrust);
+        rep.min_thrust = std::min(rep.min_thrust, thrust);
+        if (v > vehicle.v_max_mps * (1 + tol))
+          chk.add(Violation::kSpeed, tglob, i, st.p, v - vehicle.v_max_mps,
+                  str("|v| = ", v, " m/s exceeds v_max = ", vehicle.v_max_mps, " m/s"));
+        if (a > vehicle.a_max_mps2 * (1 + tol))
+          chk.add(Violation::kAccel, tglob, i, st.p, a - vehicle.a_max_mps2,
+                  str("|a| = ", a, " m/s^2 exceeds a_max = ", vehicle.a_max_mps2, " m/s^2"));
+        if (j > vehicle.j_max_mps3 * (1 + tol))
+          chk.add(Violation::kJerk, tglob, i, st.p, j - vehicle.j_max_mps3,
+                  str("|j| = ", j, " m/s^3 exceeds j_max = ", vehicle.j_max_mps3, " m/s^3"));
+        if (thrust > vehicle.thrust_max_mps2 * (1 + tol))
+          chk.add(Violation::kThrust, tglob, i, st.p, thrust - vehicle.thrust_max_mps2,
+                  str("thrust ", thrust, " m/s^2 exceeds thrust_max = ", vehicle.thrust_max_mps2, " m/s^2"));
+        if (thrust < vehicle.thrust_min_mps2 * (1 - tol))
+          chk.add(Violation::kThrust, tglob, i, st.p, vehicle.thrust_min_mps2 - thrust,
+                  str("thrust ", thrust, " m/s^2 is below thrust_min = ", vehicle.thrust_min_mps2, " m/s^2"));
+        // Body rates with yaw along the velocity tangent (held where slow).
+        traj::FlatState fs;
+        fs.v = st.v;
+        fs.a = st.a;
+        fs.j = st.j;
+        const double s2 = st.v.x() * st.v.x() + st.v.y() * st.v.y();
+        if (s2 >= vmin2 && s2 > 0) {
+          heading = std::atan2(st.v.y(), st.v.x());
+          fs.yaw_rate = (st.v.x() * st.a.y() - st.v.y() * st.a.x()) / s2;
+        }
+        fs.yaw = heading;
+        const Eigen::Vector3d w = traj::flat_to_attitude(fs).body_rate;
+        const double wmax = w.cwiseAbs().maxCoeff();
+        rep.max_body_rate = std::max(rep.max_body_rate, wmax);
+        if (wmax > vehicle.body_rate_max_radps * (1 + tol))
+          chk.add(Violation::kBodyRate, tglob, i, st.p, wmax - vehicle.body_rate_max_radps,
+                  str("body rate (", w.x(), ", ", w.y(), ", ", w.z(),
+                      ") rad/s exceeds body_rate_max = ", vehicle.body_rate_max_radps, " rad/s"));
+      }
+
+      if (bounds_grid) {
+        const double out = std::max((box_lo - st.p).cwiseMax(st.p - box_hi).maxCoeff(), 0.0);
+        if (out > 0)
+          chk.add(Violation::kOutOfBounds, tglob, i, st.p, out,
+                  str("centre ", out, " m outside the map box ", vec(box_lo), "..", vec(box_hi)));
+      }
+
+      // --- collision
+      if (obstacles.empty() || (opts.clearance_skipping && t <= safe_until)) continue;
+      ++rep.collision_queries;
+      std::uint32_t idx = 0;
+      double D = 0.0;
+      bool inside_bounding = false;
+      if (opts.clearance_skipping) {
+        const bool found = obstacles.nearest(st.p, R + kLookahead, idx, D);
+        if (!found) {
+          safe_until = t + kLookahead * inv_vmax;
+          continue;
+        }
+        rep.min_clearance = std::min(rep.min_clearance, D - R);
+        if (D > R) {
+          safe_until = t + (D - R) * inv_vmax;
+          continue;
+        }
+        inside_bounding = true;
+      } else {
+        inside_bounding = obstacles.any_within(st.p, R);
+        if (!inside_bounding) continue;
+        obstacles.nearest(st.p, R, idx, D);
+        rep.min_clearance = std::min(rep.min_clearance, D - R);
+      }
+      if (!inside_bounding) continue;
+      if (!se3) {
+        chk.add(Violation::kCollision, tglob, i, st.p, R - D,
+                str("obstacle point ", vec(obstacles.points()[idx]), " is ", D,
+                    " m from the centre, inside the sphere r + margin = ", R, " m (penetration ", R - D, " m)"));
+        continue;
+      }
+      // SE3: exact ellipsoid test on the points inside the bounding sphere.
+      const Eigen::Vector3d zb = traj::thrust_axis(st.a);
+      obstacles.radius_query(st.p, R, sc.near);
+      double depth = -1.0;
+      std::uint32_t worst_idx = 0;
+      for (const std::uint32_t k : sc.near) {
+        const Eigen::Vector3d d = obstacles.points()[k] - st.p;
+        const double dz = d.dot(zb), d2 = d.squaredNorm();
+        const double f = dz * dz * inv_Rh2 + (d2 - dz * dz) * inv_R2;  // ≤ 1: inside
+        if (f <= 1.0) {
+          const double pen = f > 0 ? std::sqrt(d2) * (1.0 / std::sqrt(f) - 1.0) : Rh;
+          if (pen > depth) {
+            depth = pen;
+            worst_idx = k;
+          }
+        }
+      }
+      if (depth >= 0) {
+        chk.add(Violation::kCollision, tglob, i, st.p, depth,
+                str("obstacle point ", vec(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(", R,
+                    ", ", R, ", ", Rh, ") m with thrust axis ", vec(zb), " (penetration ", depth, " m)"));
+      }
+    }
+  }
+  if (!std::isfinite(rep.min_thrust)) rep.min_thrust = 0.0;
+  rep.ok = !rep.worst.has_value();
+  return rep;
+}
+
+}  // namespace tn::verify
