@@ -11,9 +11,13 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/topic/qos/TopicQos.hpp>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
+#include <regex>
 #include <set>
+#include <sstream>
+#include <vector>
 
 #include "internal.hpp"
 #include "tn/core/log.hpp"
@@ -107,7 +111,27 @@ std::mutex g_profiles_mu;
 std::map<std::string, Status> g_profile_results;  // canonical path → outcome of loading it
 std::string g_first_loaded;                       // first file loaded successfully
 
+/// True if the file's text declares `profile_name="name"` (the registry is process-wide, so a
+/// profile found there may come from another file).
+bool declares_profile(const std::string& text, const std::string& name) {
+  const std::regex re("profile_name\\s*=\\s*[\"']" + name + "[\"']");
+  return std::regex_search(text, re);
+}
+
 Status check_expected_profiles(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  std::vector<std::string> names = {std::string(kParticipantProfile)};
+  for (QosClass c : kQosClasses) {
+    names.push_back(writer_profile_name(c));
+    names.push_back(reader_profile_name(c));
+  }
+  for (const auto& n : names)
+    if (!declares_profile(text, n))
+      return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' does not define the profile '", n, "'");
+
   eprosima::fastrtps::ParticipantAttributes pa;
   if (xml::XMLProfileManager::fillParticipantAttributes(std::string(kParticipantProfile), pa, false) !=
       xml::XMLP_ret::XML_OK)

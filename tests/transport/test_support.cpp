@@ -1,0 +1,58 @@
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace tn::transport::testing {
+
+int test_domain(int offset) { return 100 + static_cast<int>((static_cast<long>(::getpid()) + offset) % 120); }
+
+std::string repo_path(const std::string& relative) { return std::string(TN_SOURCE_DIR) + "/" + relative; }
+
+std::string write_temp_file(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tn_transport_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = dir / name;
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+QosSummary expected_qos(QosClass qos) {
+  QosSummary s;
+  switch (qos) {
+    case QosClass::kState:
+      s = {true, true, false, 1};
+      break;
+    case QosClass::kSensor:
+      s = {false, false, false, 8};
+      break;
+    case QosClass::kCommand:
+      s = {false, false, false, 1};
+      break;
+    case QosClass::kEvent:
+      s = {true, false, false, 32};
+      break;
+  }
+  return s;
+}
+
+void expect_profiles_as_configured() {
+  for (QosClass c : kQosClasses) {
+    SCOPED_TRACE(to_string(c));
+    const QosSummary want = expected_qos(c);
+    for (bool writer : {true, false}) {
+      SCOPED_TRACE(writer ? "writer" : "reader");
+      auto got = writer ? writer_profile_qos(c) : reader_profile_qos(c);
+      ASSERT_TRUE(got.ok()) << got.status().to_string();
+      EXPECT_EQ(got->reliable, want.reliable);
+      EXPECT_EQ(got->transient_local, want.transient_local);
+      EXPECT_EQ(got->keep_all, want.keep_all);
+      EXPECT_EQ(got->history_depth, want.history_depth);
+    }
+  }
+}
+
+}  // namespace tn::transport::testing

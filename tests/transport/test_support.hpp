@@ -1,0 +1,23 @@
+#pragma once
+// Helpers shared by the transport tests.
+
+#include <string>
+
+#include "tn/transport/participant.hpp"
+#include "tn/transport/topics.hpp"
+
+namespace tn::transport::testing {
+
+/// A DDS domain id for this test process: 100 + pid % 120 (+ offset, wrapped into [100, 220)).
+int test_domain(int offset = 0);
+/// Absolute path of a repo file ("config/dds/threadneedle-shm.xml").
+std::string repo_path(const std::string& relative);
+/// Writes `text` to a fresh file under the temp dir; returns its path.
+std::string write_temp_file(const std::string& name, const std::string& text);
+
+/// The QoS each class must have in both profile files.
+QosSummary expected_qos(QosClass qos);
+/// Checks the loaded writer and reader profiles of every class against expected_qos (gtest asserts).
+void expect_profiles_as_configured();
+
+}  // namespace tn::transport::testing
