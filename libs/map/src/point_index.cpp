@@ -9,12 +9,25 @@ namespace tn::map {
 PointIndex::PointIndex(PointCloud points, double bucket_m)
     : points_(std::move(points)), bucket_(bucket_m), inv_bucket_(1.0 / bucket_m) {
   if (points_.empty()) return;
-  Eigen::Vector3d lo = points_[0], hi = points_[0];
+  if (!(bucket_ > 0) || !std::isfinite(bucket_)) bucket_ = 0.25;
+  // Non-finite points (a caller bug) are kept so that indices stay valid, but never match a query.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const auto& p : points_) {
+    if (!p.allFinite()) continue;
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
+  if (!(lo.array() <= hi.array()).all()) lo = hi = Eigen::Vector3d::Zero();
   origin_ = lo;
+  // Memory guard: widely spread points would need too many buckets; coarsen the buckets instead.
+  const double max_buckets = std::max(8.0 * static_cast<double>(points_.size()), 2097152.0);
+  while (true) {
+    inv_bucket_ = 1.0 / bucket_;
+    double nbd = 1;
+    for (int a = 0; a < 3; ++a) nbd *= std::floor((hi[a] - lo[a]) * inv_bucket_) + 1;
+    if (nbd <= max_buckets) break;
+    bucket_ *= 2;
+  }
   for (int a = 0; a < 3; ++a) dims_[a] = static_cast<int>(std::floor((hi[a] - lo[a]) * inv_bucket_)) + 1;
   const std::size_t nb = static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z();
   start_.assign(nb + 1, 0);
@@ -34,7 +47,8 @@ PointIndex::PointIndex(PointCloud points, double bucket_m)
 Eigen::Vector3i PointIndex::cell_of(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
   for (int a = 0; a < 3; ++a) {
-    c[a] = std::clamp(static_cast<int>(std::floor((p[a] - origin_[a]) * inv_bucket_)), 0, dims_[a] - 1);
+    const double f = std::floor((p[a] - origin_[a]) * inv_bucket_);
+    c[a] = f >= 0 ? (f < dims_[a] ? static_cast<int>(f) : dims_[a] - 1) : 0;  // NaN → 0
   }
   return c;
 }

@@ -20,7 +20,7 @@ class VoxelGrid {
   double resolution() const { return res_; }
   const Eigen::Vector3d& origin() const { return origin_; }  ///< Min corner of cell (0,0,0).
   Eigen::Vector3d max_corner() const { return origin_ + size_.cast<double>() * res_; }
-  const Eigen::Vector3i& size() const { return size_; }      ///< Cells per axis.
+  const Eigen::Vector3i& size() const { return size_; }  ///< Cells per axis.
   std::size_t num_cells() const { return static_cast<std::size_t>(size_.x()) * size_.y() * size_.z(); }
   bool empty() const { return num_cells() == 0; }
 
@@ -28,8 +28,12 @@ class VoxelGrid {
     return i.x() >= 0 && i.y() >= 0 && i.z() >= 0 && i.x() < size_.x() && i.y() < size_.y() && i.z() < size_.z();
   }
   bool in_bounds(const Eigen::Vector3d& p) const { return in_bounds(to_index(p)); }
+  /// Cell containing p. Far-away points saturate and NaN maps to a negative index (never UB);
+  /// either is out of bounds, hence occupied.
   Index3 to_index(const Eigen::Vector3d& p) const;
-  Eigen::Vector3d to_center(const Index3& i) const { return origin_ + (i.cast<double>().array() + 0.5).matrix() * res_; }
+  Eigen::Vector3d to_center(const Index3& i) const {
+    return origin_ + (i.cast<double>().array() + 0.5).matrix() * res_;
+  }
   /// x varies fastest. Precondition: in_bounds(i).
   std::size_t linear(const Index3& i) const {
     return (static_cast<std::size_t>(i.z()) * size_.y() + i.y()) * size_.x() + i.x();
@@ -42,12 +46,12 @@ class VoxelGrid {
   /// By linear index; precondition l < num_cells().
   bool test(std::size_t l) const { return (bits_[l >> 6] >> (l & 63)) & 1u; }
 
-  void set(const Index3& i, bool occ);     ///< No-op outside the bounds.
+  void set(const Index3& i, bool occ);  ///< No-op outside the bounds.
   void set(const Eigen::Vector3d& p, bool occ) { set(to_index(p), occ); }
-  void clear();                             ///< All free.
+  void clear();  ///< All free.
 
   /// A copy in which every cell within `cells` (Chebyshev distance, i.e. a cube) of an occupied
-  /// cell is occupied. Cells outside the bounds do not inflate inwards.
+  /// cell is occupied. Cells outside the bounds do not inflate inwards. Word-parallel: O(cells/64·(1+cells)).
   VoxelGrid inflated(int cells) const;
 
   std::size_t count_occupied() const;

@@ -1,0 +1,5 @@
+tn_add_gtest(test_map_grid SOURCES test_grid.cpp DEPS tn::map LABELS unit)
+tn_add_gtest(test_map_mesh SOURCES test_mesh.cpp DEPS tn::map LABELS unit)
+tn_add_gtest(test_map_pcd SOURCES test_pcd.cpp DEPS tn::map LABELS unit)
+tn_add_gtest(test_map_world SOURCES test_world.cpp DEPS tn::map LABELS unit)
+tn_add_bench(bench_map SOURCES bench_map.cpp DEPS tn::map)
