@@ -117,8 +117,8 @@ Expected<CorridorResult> CorridorBuilder::line(const Eigen::Vector3d& a, const E
   for (std::size_t j = 0; j < world_.size(); ++j) {
     q_[j] = Rb.transpose() * (world_[j] - mid);
     const Eigen::Vector3d& q = q_[j];
-    const double ax = std::abs(q.x()) <= E.axes.x() ? 0.0 : std::abs(q.x()) - E.axes.x();
-    if (std::hypot(ax, std::hypot(q.y(), q.z())) < kOnSegment) {
+    const double ax = std::max(0.0, std::abs(q.x()) - E.axes.x());
+    if (ax * ax + q.y() * q.y() + q.z() * q.z() < kOnSegment * kOnSegment) {
       return InvalidArgument("line_corridor: obstacle point (", world_[j].transpose(), ") lies on the seed segment");
     }
   }
@@ -137,33 +137,37 @@ Status CorridorBuilder::shrink_line_ellipsoid(Ellipsoid& E) {
   // Stage 1: both short axes together (rotation about axis 1 irrelevant), remember the roll of the
   // point that shrank them last.
   alive_.clear();
-  const auto metric12 = [&](const Eigen::Vector3d& q, double s) {
-    return (q.x() / s1) * (q.x() / s1) + (q.y() * q.y() + q.z() * q.z()) / (s * s);
-  };
-  for (std::uint32_t j = 0; j < q_.size(); ++j) {
-    if (metric12(q_[j], s2) < 1 - kInsideEps) alive_.push_back(j);
-  }
-  double roll = 0;
-  while (!alive_.empty()) {
-    std::uint32_t best = alive_[0];
-    double bm = metric12(q_[best], s2);
+  const double i1 = 1 / (s1 * s1);
+  double i2 = 1 / (s2 * s2), i3 = 0;
+  for (std::uint32_t j = 0; j < q_.size(); ++j) alive_.push_back(j);
+  // Each pass filters with the current axes and finds the closest remaining point at once.
+  const auto filter_and_argmin = [&](auto&& metric_fn, std::uint32_t& best) {
+    std::size_t k = 0;
+    double bm = std::numeric_limits<double>::infinity();
     for (const std::uint32_t j : alive_) {
-      const double m = metric12(q_[j], s2);
+      const double m = metric_fn(q_[j]);
+      if (m >= 1 - kInsideEps) continue;
+      alive_[k++] = j;
       if (m < bm) {
         bm = m;
         best = j;
       }
     }
+    alive_.resize(k);
+  };
+  double roll = 0;
+  std::uint32_t best = 0;
+  const auto m12 = [&](const Eigen::Vector3d& q) { return q.x() * q.x() * i1 + (q.y() * q.y() + q.z() * q.z()) * i2; };
+  filter_and_argmin(m12, best);
+  // Each pass removes at least the chosen point (now on the boundary); the bound is a safety net.
+  for (std::size_t it = 0; !alive_.empty() && it <= q_.size(); ++it) {
     const Eigen::Vector3d& q = q_[best];
-    const double denom = 1 - (q.x() / s1) * (q.x() / s1);
+    const double denom = 1 - q.x() * q.x() * i1;
     s2 = std::sqrt((q.y() * q.y() + q.z() * q.z()) / denom);
     if (!(s2 > kOnSegment)) return InvalidArgument("line_corridor: an obstacle point touches the seed segment");
+    i2 = 1 / (s2 * s2);
     roll = std::atan2(q.z(), q.y());
-    std::size_t k = 0;
-    for (const std::uint32_t j : alive_) {
-      if (metric12(q_[j], s2) < 1 - kInsideEps) alive_[k++] = j;
-    }
-    alive_.resize(k);
+    filter_and_argmin(m12, best);
   }
   // Roll the frame so that the last shrinking point lies in the (axis 1, axis 2) plane.
   const double c = std::cos(roll), s = std::sin(roll);
@@ -174,31 +178,19 @@ Status CorridorBuilder::shrink_line_ellipsoid(Ellipsoid& E) {
   for (auto& q : q_) q = Eigen::Vector3d(q.x(), c * q.y() + s * q.z(), -s * q.y() + c * q.z());
   // Stage 2: restore the third axis and shrink it alone.
   double s3 = std::max(s3_init, s2);
+  i3 = 1 / (s3 * s3);
   const auto metric = [&](const Eigen::Vector3d& q) {
-    return (q.x() / s1) * (q.x() / s1) + (q.y() / s2) * (q.y() / s2) + (q.z() / s3) * (q.z() / s3);
+    return q.x() * q.x() * i1 + q.y() * q.y() * i2 + q.z() * q.z() * i3;
   };
   alive_.clear();
-  for (std::uint32_t j = 0; j < q_.size(); ++j) {
-    if (metric(q_[j]) < 1 - kInsideEps) alive_.push_back(j);
-  }
-  while (!alive_.empty()) {
-    std::uint32_t best = alive_[0];
-    double bm = metric(q_[best]);
-    for (const std::uint32_t j : alive_) {
-      const double m = metric(q_[j]);
-      if (m < bm) {
-        bm = m;
-        best = j;
-      }
-    }
+  for (std::uint32_t j = 0; j < q_.size(); ++j) alive_.push_back(j);
+  filter_and_argmin(metric, best);
+  for (std::size_t it = 0; !alive_.empty() && it <= q_.size(); ++it) {
     const Eigen::Vector3d& q = q_[best];
-    const double rad = 1 - (q.x() / s1) * (q.x() / s1) - (q.y() / s2) * (q.y() / s2);
+    const double rad = 1 - q.x() * q.x() * i1 - q.y() * q.y() * i2;
     s3 = std::max(s2, std::abs(q.z()) / std::sqrt(std::max(rad, 1e-300)));
-    std::size_t k = 0;
-    for (const std::uint32_t j : alive_) {
-      if (metric(q_[j]) < 1 - kInsideEps) alive_[k++] = j;
-    }
-    alive_.resize(k);
+    i3 = 1 / (s3 * s3);
+    filter_and_argmin(metric, best);
   }
   E.axes = Eigen::Vector3d(s1, s2, s3);
   return Status::Ok();

@@ -108,6 +108,13 @@ class Seidel {
         for (int col = 0; col < ks; ++col) s += Q[j][col] * zs[col];
         z[j] = s;
       }
+      // Move-to-front: a constraint that was violated once tends to bind; checking it first makes
+      // later violations (and projections) rarer. The processed set {0..i} is unchanged.
+      if (i > 0) {
+        std::rotate(L.a.begin(), L.a.begin() + static_cast<std::ptrdiff_t>(i) * k,
+                    L.a.begin() + static_cast<std::ptrdiff_t>(i + 1) * k);
+        std::rotate(L.b.begin(), L.b.begin() + i, L.b.begin() + i + 1);
+      }
     }
     return true;
   }
