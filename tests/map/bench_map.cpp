@@ -42,6 +42,19 @@ void BM_DualMapBuildOffice(benchmark::State& state) {
 }
 BENCHMARK(BM_DualMapBuildOffice)->Unit(benchmark::kMillisecond);
 
+void BM_DualMapBuildOfficeMoved(benchmark::State& state) {
+  const Office& o = office();
+  const tn::VehicleConfig v;
+  for (auto _ : state) {
+    state.PauseTiming();
+    tn::map::PointCloud copy = o.cloud;
+    state.ResumeTiming();
+    auto m = tn::map::build_dual_map(std::move(copy), o.world.bounds, v);
+    benchmark::DoNotOptimize(m);
+  }
+}
+BENCHMARK(BM_DualMapBuildOfficeMoved)->Unit(benchmark::kMillisecond);
+
 // The benchmark query's search region of the published planners: origin (6, 12, 0), 25 x 5 x 1.5 m.
 void BM_DualMapBuildOfficeRegion(benchmark::State& state) {
   const Office& o = office();

@@ -182,6 +182,14 @@ TEST(DualMap, BuildsBothResolutions) {
   EXPECT_FALSE(m->lrm.occupied(Eigen::Vector3d(1.6, 1.0, 0.5)));
   EXPECT_GE(m->build_time_s, 0.0);
 
+  // The consuming overload gives the same maps and points.
+  PointCloud moved = cloud;
+  auto mm = build_dual_map(std::move(moved), bounds, v);
+  ASSERT_TRUE(mm.ok());
+  EXPECT_EQ(mm->hrm.words(), m->hrm.words());
+  EXPECT_EQ(mm->lrm_raw.words(), m->lrm_raw.words());
+  EXPECT_EQ(mm->points.points(), m->points.points());
+
   DualMapOptions o;
   o.inflation_cells = 0;
   o.lrm_resolution_m = 0.5;

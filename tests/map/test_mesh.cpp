@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -227,12 +228,36 @@ TEST(Sampling, CoveringRadiusGuarantee) {
                            << c.transpose();
     }
   }
-  std::printf("worst covering distance seen: %.3f x spacing (bound 0.75)\n", worst);
-  EXPECT_GT(worst, 0.3);  // the probes do reach into the gaps between samples
+  // Large and extreme triangles (each sampling scheme gets used), densely probed.
+  const std::vector<std::array<Eigen::Vector3d, 3>> special = {
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(1, std::sqrt(3.0), 0)},  // equilateral
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(0, 2, 1)},               // right
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 0, 0), Eigen::Vector3d(3, 0.02, 0)},           // sliver
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(1.2, 0.3, 0.1)},         // obtuse
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(30, 0, 0), Eigen::Vector3d(15, 0.6, 0)},           // long, flat
+  };
+  for (const auto& tri : special) {
+    TriangleMesh m;
+    m.vertices = {tri[0], tri[1], tri[2]};
+    m.triangles = {Eigen::Vector3i(0, 1, 2)};
+    const PointIndex idx(sample_surface(m, spacing), 0.05);
+    for (int k = 0; k < 20000; ++k) {
+      double x = u(), y = u();
+      if (x + y > 1) x = 1 - x, y = 1 - y;
+      const Eigen::Vector3d p = tri[0] + x * (tri[1] - tri[0]) + y * (tri[2] - tri[0]);
+      std::uint32_t i;
+      double d;
+      ASSERT_TRUE(idx.nearest(p, 1.0, i, d));
+      worst = std::max(worst, d / spacing);
+      ASSERT_LE(d, radius) << "special triangle " << tri[2].transpose() << " at " << p.transpose();
+    }
+  }
   // Density check: a 1 m^2 well-shaped square gets a reasonable number of samples.
   const TriangleMesh sq =
       make_quad(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(1, 1, 0), Eigen::Vector3d(0, 1, 0));
-  EXPECT_LT(count_surface_samples(sq, spacing), 800u);
+  EXPECT_LT(count_surface_samples(sq, spacing), 450u);
+  std::printf("worst covering distance seen: %.3f x spacing (bound 0.75)\n", worst);
+  EXPECT_GT(worst, 0.5);  // the probes do reach into the gaps between samples
   EXPECT_TRUE(sample_surface(sq, 0.0).empty());
   EXPECT_TRUE(sample_surface(sq, std::nan("")).empty());
 }

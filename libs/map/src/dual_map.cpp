@@ -30,37 +30,85 @@ Status check_grid(const char* name, const Aabb& b, double res, std::size_t max_c
 }
 }  // namespace
 
-Expected<DualMap> build_dual_map(const PointCloud& cloud, const Aabb& bounds, const VehicleConfig& vehicle,
-                                 const DualMapOptions& options) {
-  const Stopwatch sw;
+namespace {
+
+// Sets the cell of p in `g` (p inside the grid box or on its max faces); no saturation needed.
+inline void mark(VoxelGrid& g, const Eigen::Vector3d& p, double inv_res) {
+  const Eigen::Vector3d q = (p - g.origin()) * inv_res;
+  const Index3& n = g.size();
+  const int x = static_cast<int>(q.x()), y = static_cast<int>(q.y()), z = static_cast<int>(q.z());
+  if (x >= n.x() || y >= n.y() || z >= n.z()) return;  // exactly on a max face: outside, occupied anyway
+  const std::size_t l = (static_cast<std::size_t>(z) * n.y() + y) * n.x() + x;
+  g.words()[l >> 6] |= std::uint64_t{1} << (l & 63);
+}
+
+Status check_inputs(const Aabb& bounds, const VehicleConfig& vehicle, const DualMapOptions& options, double& lrm_res,
+                    double& hrm_res) {
   if (!bounds.valid() || !((bounds.max - bounds.min).array() > 0).all())
     return InvalidArgument("dual map: bounds min (", bounds.min.transpose(), ") max (", bounds.max.transpose(),
                            ") must be finite with min < max on every axis");
   if (options.inflation_cells < 0 || options.inflation_cells > 10)
     return InvalidArgument("dual map: inflation_cells = ", options.inflation_cells, " is outside [0, 10]");
   if (!(options.point_bucket_m > 0)) return InvalidArgument("dual map: point_bucket must be > 0 m");
-  const double lrm_res = options.lrm_resolution_m > 0 ? options.lrm_resolution_m : vehicle.radius_m;
-  const double hrm_res = options.hrm_resolution_m > 0 ? options.hrm_resolution_m : vehicle.half_height_m;
+  lrm_res = options.lrm_resolution_m > 0 ? options.lrm_resolution_m : vehicle.radius_m;
+  hrm_res = options.hrm_resolution_m > 0 ? options.hrm_resolution_m : vehicle.half_height_m;
   TN_RETURN_IF_ERROR(check_grid("LRM", bounds, lrm_res, options.max_cells));
   TN_RETURN_IF_ERROR(check_grid("HRM", bounds, hrm_res, options.max_cells));
+  return Status::Ok();
+}
 
+// Marks both raw grids and writes the kept points to `out` (which may alias `in`: compaction).
+void voxelize(const PointCloud& in, PointCloud& out, DualMap& m) {
+  const double ih = 1.0 / m.hrm_raw.resolution(), il = 1.0 / m.lrm_raw.resolution();
+  std::size_t w = 0;
+  const bool same = &in == &out;
+  for (const auto& p : in) {
+    if (!p.allFinite() || !m.bounds.contains(p)) continue;
+    mark(m.hrm_raw, p, ih);
+    mark(m.lrm_raw, p, il);
+    if (same) {
+      out[w++] = p;
+    } else {
+      out.push_back(p);
+    }
+  }
+  if (same) out.resize(w);
+}
+
+Expected<DualMap> build(const PointCloud* src, PointCloud* owned, const Aabb& bounds, const VehicleConfig& vehicle,
+                        const DualMapOptions& options) {
+  const Stopwatch sw;
+  double lrm_res = 0, hrm_res = 0;
+  TN_RETURN_IF_ERROR(check_inputs(bounds, vehicle, options, lrm_res, hrm_res));
   DualMap m;
   m.bounds = bounds;
   m.hrm_raw = VoxelGrid(bounds.min, bounds.max, hrm_res);
   m.lrm_raw = VoxelGrid(bounds.min, bounds.max, lrm_res);
   PointCloud inside;
-  inside.reserve(cloud.size());
-  for (const auto& p : cloud) {
-    if (!p.allFinite() || !bounds.contains(p)) continue;
-    inside.push_back(p);
-    m.hrm_raw.set(p, true);
-    m.lrm_raw.set(p, true);
+  if (owned) {
+    voxelize(*owned, *owned, m);
+    inside = std::move(*owned);
+  } else {
+    inside.reserve(src->size());
+    voxelize(*src, inside, m);
   }
   m.hrm = m.hrm_raw.inflated(options.inflation_cells);
   m.lrm = m.lrm_raw.inflated(options.inflation_cells);
   m.points = PointIndex(std::move(inside), options.point_bucket_m);
   m.build_time_s = sw.elapsed_s();
   return m;
+}
+
+}  // namespace
+
+Expected<DualMap> build_dual_map(const PointCloud& cloud, const Aabb& bounds, const VehicleConfig& vehicle,
+                                 const DualMapOptions& options) {
+  return build(&cloud, nullptr, bounds, vehicle, options);
+}
+
+Expected<DualMap> build_dual_map(PointCloud&& cloud, const Aabb& bounds, const VehicleConfig& vehicle,
+                                 const DualMapOptions& options) {
+  return build(nullptr, &cloud, bounds, vehicle, options);
 }
 
 std::optional<Index3> nearest_occupied(const VoxelGrid& grid, const Index3& from, int max_radius_cells) {

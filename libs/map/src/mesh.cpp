@@ -404,14 +404,19 @@ namespace {
 
 constexpr double kCoverFraction = 0.74;  // proven bound c = 0.74·spacing < 0.75·spacing (slack for rounding)
 
-// How one triangle is sampled; shared by counting and sampling so both agree.
+enum class Scheme { kBarycentric, kRows, kHex };
+
+// How one triangle is sampled; shared by counting and sampling so both agree. The triangle is
+// relabelled so that B-C is its longest edge and A the opposite vertex; in the 2-D frame
+// (origin B, x along B→C, y towards A) B = (0, 0), C = (a, 0), A = (ax, H) with 0 ≤ ax ≤ a
+// because the angles at B and C are at most 90°.
 struct TrianglePlan {
-  bool rows = false;
-  int n = 0;  // barycentric subdivisions
-  // rows: apex A, base B-C
-  Eigen::Vector3d A, B, C;
-  int k = 0;  // number of row intervals (k+1 rows)
-  double row_step = 0;
+  Scheme scheme = Scheme::kRows;
+  Eigen::Vector3d A, B, C, e1, e2;
+  double a = 0, ax = 0, H = 0;
+  int n = 0;          // barycentric subdivisions
+  int k = 0;          // rows: number of row intervals (k + 1 rows)
+  double in_row = 0;  // rows: maximum spacing within a row
   std::size_t count = 0;
 };
 
@@ -422,80 +427,138 @@ inline int ceil_div(double len, double step) {
   return static_cast<int>(std::ceil(q));
 }
 
+std::size_t rows_count(double a, int k, double in_row) {
+  std::size_t n = 0;
+  for (int i = 0; i <= k; ++i) {
+    const double t = k > 0 ? static_cast<double>(i) / k : 0.0;
+    n += static_cast<std::size_t>(ceil_div((1 - t) * a, in_row)) + 1;
+  }
+  return n;
+}
+
+// Closest point of the 2-D triangle B(0,0) C(a,0) A(ax,H) (counter-clockwise) to q.
+Eigen::Vector2d closest_in_triangle(const Eigen::Vector2d& q, double a, double ax, double H) {
+  const Eigen::Vector2d B(0, 0), C(a, 0), A(ax, H);
+  auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) { return u.x() * v.y() - u.y() * v.x(); };
+  if (cross(C - B, q - B) >= 0 && cross(A - C, q - C) >= 0 && cross(B - A, q - A) >= 0) return q;
+  auto seg = [&](const Eigen::Vector2d& p0, const Eigen::Vector2d& p1) {
+    const Eigen::Vector2d d = p1 - p0;
+    const double l2 = d.squaredNorm();
+    const double t = l2 > 0 ? std::clamp((q - p0).dot(d) / l2, 0.0, 1.0) : 0.0;
+    return Eigen::Vector2d(p0 + t * d);
+  };
+  Eigen::Vector2d best = seg(B, C);
+  for (const Eigen::Vector2d& cand : {seg(C, A), seg(A, B)})
+    if ((cand - q).squaredNorm() < (best - q).squaredNorm()) best = cand;
+  return best;
+}
+
+// Hexagonal lattice (spacing √3·c, covering radius c) anchored at B with rows parallel to BC. Every
+// lattice point within c of the triangle is projected onto the triangle: for p in the triangle,
+// its nearest lattice point q has |p − q| ≤ c, so q is kept, and projecting onto a convex set
+// does not increase the distance to p (p is its own projection). Hence covering radius ≤ c.
+template <typename Sink>
+void hex_points(const TrianglePlan& pl, double c, Sink&& sink) {
+  const double sx = std::sqrt(3.0) * c, sy = 1.5 * c;
+  const double c2 = c * c * (1 + 1e-12);
+  const int j0 = static_cast<int>(std::floor(-c / sy)), j1 = static_cast<int>(std::ceil((pl.H + c) / sy));
+  for (int j = j0; j <= j1; ++j) {
+    const double y = j * sy;
+    if (y < -c || y > pl.H + c) continue;
+    const double off = (j & 1) ? 0.5 * sx : 0.0;
+    const int i0 = static_cast<int>(std::floor((-c - off) / sx)),
+              i1 = static_cast<int>(std::ceil((pl.a + c - off) / sx));
+    for (int i = i0; i <= i1; ++i) {
+      const Eigen::Vector2d q(off + i * sx, y);
+      const Eigen::Vector2d p = closest_in_triangle(q, pl.a, pl.ax, pl.H);
+      if ((p - q).squaredNorm() <= c2) sink(p);
+    }
+  }
+}
+
 TrianglePlan plan_triangle(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, double c) {
-  TrianglePlan plan;
-  // Longest edge as base B-C, apex A opposite.
+  TrianglePlan pl;
   const double l01 = (p1 - p0).squaredNorm(), l12 = (p2 - p1).squaredNorm(), l20 = (p0 - p2).squaredNorm();
   if (l12 >= l01 && l12 >= l20) {
-    plan.A = p0, plan.B = p1, plan.C = p2;
+    pl.A = p0, pl.B = p1, pl.C = p2;
   } else if (l20 >= l01 && l20 >= l12) {
-    plan.A = p1, plan.B = p2, plan.C = p0;
+    pl.A = p1, pl.B = p2, pl.C = p0;
   } else {
-    plan.A = p2, plan.B = p0, plan.C = p1;
+    pl.A = p2, pl.B = p0, pl.C = p1;
   }
-  const Eigen::Vector3d bc = plan.C - plan.B;
-  const double a2 = bc.squaredNorm(), a = std::sqrt(a2);
-  const double cross = bc.cross(plan.A - plan.B).norm();  // 2·area
-  const double height = a > 0 ? cross / a : 0.0;
-
-  // Rows grid.
-  const double row_max = c / std::sqrt(2.0), in_row_max = std::sqrt(2.0) * c;
-  plan.k = ceil_div(height, row_max);
-  std::size_t rows_count = 0;
-  for (int i = 0; i <= plan.k; ++i) {
-    const double t = plan.k > 0 ? static_cast<double>(i) / plan.k : 0.0;
-    rows_count += static_cast<std::size_t>(ceil_div((1 - t) * a, in_row_max)) + 1;
+  const Eigen::Vector3d bc = pl.C - pl.B, ba = pl.A - pl.B;
+  const double a2 = bc.squaredNorm();
+  pl.a = std::sqrt(a2);
+  const double cross = bc.cross(ba).norm();  // 2·area
+  pl.H = pl.a > 0 ? cross / pl.a : 0.0;
+  if (pl.a > 0) {
+    pl.e1 = bc / pl.a;
+    pl.ax = ba.dot(pl.e1);
+    const Eigen::Vector3d perp = ba - pl.ax * pl.e1;
+    const double pn = perp.norm();
+    pl.e2 = pn > 0 ? Eigen::Vector3d(perp / pn) : Eigen::Vector3d::Zero();
   }
 
-  // Barycentric grid: covering radius of the triangle itself.
-  std::size_t bary_count = std::numeric_limits<std::size_t>::max();
-  int n = 0;
+  // Rows: k intervals of height r = H/k < c, in-row spacing d = 2·sqrt(c² − r²), so that every
+  // point is within sqrt(r² + (d/2)²) = c of a sample of the row below it. Try a few k.
+  pl.scheme = Scheme::kRows;
+  pl.count = std::numeric_limits<std::size_t>::max();
+  const int kmin = static_cast<int>(std::floor(pl.H / c)) + 1;
+  const int kbal = std::max(kmin, ceil_div(pl.H, c / std::sqrt(2.0)));
+  for (int k : {kmin, kmin + 1, kmin + 2, kbal}) {
+    const double r = pl.H > 0 ? pl.H / k : 0.0;
+    const double d = 2.0 * std::sqrt(std::max(0.0, c * c - r * r));
+    if (!(d > 0) || k > 100000000) continue;
+    const std::size_t n = rows_count(pl.a, pl.H > 0 ? k : 0, d);
+    if (n < pl.count) pl.count = n, pl.k = pl.H > 0 ? k : 0, pl.in_row = d;
+  }
+
   if (cross > 0) {
-    const double b2 = (plan.A - plan.C).squaredNorm(), c2 = (plan.A - plan.B).squaredNorm();
-    double rho;
-    if (b2 + c2 >= a2) {
-      rho = a * std::sqrt(b2) * std::sqrt(c2) / (2.0 * cross);  // circumradius abc/(4·area)
-    } else {
-      rho = 0.5 * a;  // obtuse: the farthest point from all vertices lies on BC, within a/2
+    // Barycentric grid: n×n similar sub-triangles, each with covering radius ρ/n ≤ c, where ρ is
+    // the triangle's circumradius if it is not obtuse, else at most half its longest edge.
+    const double b2 = (pl.A - pl.C).squaredNorm(), cc2 = ba.squaredNorm();
+    const double rho = (b2 + cc2 >= a2) ? pl.a * std::sqrt(b2) * std::sqrt(cc2) / (2.0 * cross) : 0.5 * pl.a;
+    const int n = std::max(1, ceil_div(rho, c));
+    if (n < 100000) {
+      const std::size_t cnt = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
+      if (cnt < pl.count) pl.scheme = Scheme::kBarycentric, pl.n = n, pl.count = cnt;
     }
-    n = std::max(1, ceil_div(rho, c));
-    if (n < 100000) bary_count = static_cast<std::size_t>(n + 1) * static_cast<std::size_t>(n + 2) / 2;
+    // Hexagonal lattice: pays off on large triangles (the band along the edges costs on thin ones).
+    if (pl.H > 2 * c && pl.count > 16) {
+      std::size_t cnt = 0;
+      hex_points(pl, c, [&](const Eigen::Vector2d&) { ++cnt; });
+      if (cnt < pl.count) pl.scheme = Scheme::kHex, pl.count = cnt;
+    }
   }
-  if (bary_count <= rows_count) {
-    plan.rows = false;
-    plan.n = n;
-    plan.count = bary_count;
-  } else {
-    plan.rows = true;
-    plan.count = rows_count;
-  }
-  (void)plan.row_step;
-  return plan;
+  return pl;
 }
 
 template <typename Sink>
-void emit(const TrianglePlan& plan, double c, Sink&& sink) {
-  if (!plan.rows) {
-    const Eigen::Vector3d& A = plan.A;
-    const Eigen::Vector3d u = plan.B - A, v = plan.C - A;
-    const int n = plan.n;
-    for (int i = 0; i <= n; ++i)
-      for (int j = 0; i + j <= n; ++j) {
-        sink(A + (static_cast<double>(i) / n) * u + (static_cast<double>(j) / n) * v);
-      }
-    return;
-  }
-  const double in_row_max = std::sqrt(2.0) * c;
-  const double a = (plan.C - plan.B).norm();
-  for (int i = 0; i <= plan.k; ++i) {
-    const double t = plan.k > 0 ? static_cast<double>(i) / plan.k : 0.0;
-    const Eigen::Vector3d P = plan.B + t * (plan.A - plan.B), Q = plan.C + t * (plan.A - plan.C);
-    const int m = ceil_div((1 - t) * a, in_row_max);
-    if (m == 0) {
-      sink(i == plan.k && plan.k > 0 ? plan.A : P);
-      continue;
+void emit(const TrianglePlan& pl, double c, Sink&& sink) {
+  switch (pl.scheme) {
+    case Scheme::kBarycentric: {
+      const Eigen::Vector3d u = pl.B - pl.A, v = pl.C - pl.A;
+      const int n = pl.n;
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; i + j <= n; ++j)
+          sink(pl.A + (static_cast<double>(i) / n) * u + (static_cast<double>(j) / n) * v);
+      return;
     }
-    for (int j = 0; j <= m; ++j) sink(P + (static_cast<double>(j) / m) * (Q - P));
+    case Scheme::kHex:
+      hex_points(pl, c, [&](const Eigen::Vector2d& q) { sink(pl.B + q.x() * pl.e1 + q.y() * pl.e2); });
+      return;
+    case Scheme::kRows:
+      for (int i = 0; i <= pl.k; ++i) {
+        const double t = pl.k > 0 ? static_cast<double>(i) / pl.k : 0.0;
+        const Eigen::Vector3d P = pl.B + t * (pl.A - pl.B), Q = pl.C + t * (pl.A - pl.C);
+        const int m = ceil_div((1 - t) * pl.a, pl.in_row);
+        if (m == 0) {
+          sink(P);
+          continue;
+        }
+        for (int j = 0; j <= m; ++j) sink(P + (static_cast<double>(j) / m) * (Q - P));
+      }
+      return;
   }
 }
 
@@ -525,12 +588,16 @@ PointCloud sample_surface(const TriangleMesh& mesh, double spacing_m) {
   PointCloud out;
   if (!(spacing_m > 0) || !std::isfinite(spacing_m)) return out;
   const double c = kCoverFraction * spacing_m;
-  out.reserve(count_surface_samples(mesh, spacing_m));
+  std::vector<TrianglePlan> plans;
+  plans.reserve(mesh.triangles.size());
+  std::size_t total = 0;
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     if (!triangle_ok(mesh, t)) continue;
-    const TrianglePlan plan = plan_triangle(mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2), c);
-    emit(plan, c, [&](const Eigen::Vector3d& p) { out.push_back(p); });
+    plans.push_back(plan_triangle(mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2), c));
+    total += plans.back().count;
   }
+  out.reserve(total);
+  for (const TrianglePlan& pl : plans) emit(pl, c, [&](const Eigen::Vector3d& p) { out.push_back(p); });
   return out;
 }
 

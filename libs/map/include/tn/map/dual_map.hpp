@@ -45,6 +45,10 @@ struct DualMap {
 /// empty `bounds`, a non-positive resolution, or grids exceeding `max_cells`.
 Expected<DualMap> build_dual_map(const PointCloud& cloud, const Aabb& bounds, const VehicleConfig& vehicle,
                                  const DualMapOptions& options = {});
+/// Same, consuming `cloud` (no copy of the points: they are filtered in place and moved into
+/// `points`). On error `cloud` is left unchanged.
+Expected<DualMap> build_dual_map(PointCloud&& cloud, const Aabb& bounds, const VehicleConfig& vehicle,
+                                 const DualMapOptions& options = {});
 
 /// The occupied cell whose centre is nearest (Euclidean, in cells) to `from`'s centre, among
 /// in-bounds occupied cells within `max_radius_cells` (Euclidean) of it. Cells outside the grid do

@@ -76,16 +76,21 @@ Status save_stl(const std::string& path, const TriangleMesh& mesh);
 /// clears the mesh.
 constexpr double surface_sampling_covering_radius(double spacing_m) { return 0.75 * spacing_m; }
 
-/// Deterministic surface samples of every triangle, on a regular grid of the triangle that
-/// includes its vertices and edges, with covering radius ≤ surface_sampling_covering_radius().
-///
-/// Per triangle the cheaper of two grids is used (both with a proven bound c = 0.74·spacing):
-///  * barycentric: the n×n similar sub-triangle grid, n = ⌈ρ/c⌉ where ρ is the triangle's own
-///    covering radius (its circumradius if not obtuse, else ≤ half its longest edge);
-///  * rows: rows parallel to the longest edge BC (the angles at B and C are ≤ 90°, so every point
-///    projects orthogonally onto the row below it) spaced ≤ c/√2 apart, each row sampled at
-///    spacing ≤ √2·c including its ends: distance ≤ √((c/√2)² + (√2·c/2)²) = c. This keeps long
-///    thin triangles cheap.
+/// Deterministic surface samples of every triangle, with covering radius
+/// ≤ surface_sampling_covering_radius(spacing_m). Each triangle gets the cheapest of three
+/// regular grids, each with a proven covering radius c = 0.74·spacing (< 0.75·spacing, slack for
+/// rounding). Label the triangle so that BC is its longest edge (then the angles at B and C are
+/// ≤ 90° and every point projects orthogonally onto BC):
+///  * barycentric: the n×n grid of similar sub-triangles (includes all vertices and edges),
+///    n = ⌈ρ/c⌉ with ρ the triangle's own covering radius (circumradius if not obtuse, else
+///    ≤ half the longest edge);
+///  * rows: k + 1 rows parallel to BC (BC itself, …, the apex A), spacing r = H/k < c, each row
+///    sampled end to end at spacing ≤ d = 2·√(c² − r²): every point is within √(r² + (d/2)²) = c of
+///    the row below it. Cheapest for long thin triangles;
+///  * hexagonal: the hexagonal lattice of spacing √3·c (covering radius c) anchored at B, keeping
+///    the lattice points within c of the triangle, each projected onto the triangle (projection
+///    onto a convex set is non-expansive, so the radius stays ≤ c). Cheapest for large triangles
+///    (~0.385/c² points per m²).
 /// Triangles with non-finite vertices are skipped. `spacing_m` must be > 0 (else: empty cloud).
 /// Neighbouring triangles both sample their shared edge (duplicates are harmless).
 PointCloud sample_surface(const TriangleMesh& mesh, double spacing_m);
