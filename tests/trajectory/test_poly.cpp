@@ -109,3 +109,38 @@ TEST(Poly, MaxDerivativeNormMatchesDenseSampling) {
 
 }  // namespace
 }  // namespace tn::traj
+
+namespace tn::traj {
+namespace {
+TEST(Poly, BernsteinBoundIsAnUpperBoundAndTight) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  double worst_ratio = 1.0;
+  for (int trial = 0; trial < 100; ++trial) {
+    State a, b;
+    a.v = {u(rng), u(rng), u(rng)};
+    b.p = {5 * u(rng), 5 * u(rng), u(rng)};
+    b.v = {u(rng), u(rng), u(rng)};
+    const Piece p = min_snap_fixed_time(a, b, 1.0 + std::abs(u(rng)));
+    for (int d = 0; d <= 3; ++d) {
+      const double exact = d == 0 ? 0.0 : poly::max_derivative_norm(p, d);
+      const double bound = poly::max_derivative_norm_bound(p, d);
+      double dense = 0.0;
+      for (int i = 0; i <= 2000; ++i) dense = std::max(dense, p.derivative(p.duration * i / 2000.0, d).norm());
+      EXPECT_GE(bound, dense * (1 - 1e-12));
+      if (d > 0) {
+        EXPECT_GE(bound, exact * (1 - 1e-12));
+        if (d == 1) worst_ratio = std::max(worst_ratio, bound / exact);
+        EXPECT_GE(poly::max_derivative_norm_bound(p, d, 1), bound * (1 - 1e-9));  // coarser is looser
+      }
+    }
+  }
+  EXPECT_LT(worst_ratio, 1.5);  // a bound, but a tight one
+  // Constant velocity: the bound is exact.
+  Piece line;
+  line.duration = 2.0;
+  line.coeffs.col(1) = Eigen::Vector3d(3, 4, 0);
+  EXPECT_NEAR(poly::max_derivative_norm_bound(line, 1), 5.0, 1e-9);
+}
+}  // namespace
+}  // namespace tn::traj

@@ -49,7 +49,10 @@ TEST(Verify, AcceptsACleanTrajectory) {
   EXPECT_FALSE(rep.worst.has_value());
   EXPECT_GE(rep.samples, 1000);                       // ≥ one per centimetre of 10 m
   EXPECT_LT(rep.collision_queries, rep.samples / 4);  // 0.7 m clearance lets most queries be skipped
-  EXPECT_NEAR(rep.min_clearance, 1.0 - 0.29, 0.01);
+  EXPECT_TRUE(std::isinf(rep.min_clearance));         // nothing within the default 0.3 m look-ahead
+  VerifierOptions far;
+  far.clearance_lookahead_m = 1.0;
+  EXPECT_NEAR(verify(Trajectory({*piece}), index, kVehicle, far).min_clearance, 1.0 - 0.29, 0.01);
   EXPECT_NEAR(rep.max_speed, traj::poly::max_derivative_norm(*piece, 1), 1e-12);
   EXPECT_EQ(rep.summary().rfind("ok: ", 0), 0u) << rep.summary();
 }
@@ -74,9 +77,9 @@ TEST(Verify, CatchesAFiveMillisecondGraze) {
   EXPECT_LT(rep.worst->amount, 0.001);
   EXPECT_GE(rep.counts[Violation::kCollision], 2);
   EXPECT_NE(rep.summary().find("collision at t = "), std::string::npos);
-  // The same check without dense sampling (20 cm steps) misses it: the test is meaningful.
+  // The same check without dense sampling (20 instants, 62 cm apart) misses it: the test is meaningful.
   VerifierOptions coarse;
-  coarse.max_step_m = 0.2;
+  coarse.max_step_m = 1.0;
   EXPECT_TRUE(verify(line, index, kVehicle, coarse).ok);
   // Clearance skipping does not change what is found.
   VerifierOptions noskip;
@@ -114,8 +117,7 @@ TEST(Verify, SpeedPeakBetweenSamplesIsFoundExactly) {
   veh.thrust_max_mps2 = 500;
   veh.body_rate_max_radps = 1000;
   VerifierOptions o;
-  o.min_samples_per_piece = 2;
-  o.max_step_m = 1.0;  // grid: the two ends only
+  o.max_step_m = 1.0;  // grid: min_samples_per_piece (20) instants, none at the peak
   const VerifyReport rep = verify(Trajectory({p}), map::PointIndex{}, veh, o);
   ASSERT_FALSE(rep.ok);
   EXPECT_EQ(rep.worst->kind, Violation::kSpeed);

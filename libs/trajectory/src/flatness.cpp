@@ -16,8 +16,9 @@ Eigen::Vector3d thrust_axis(const Eigen::Vector3d& a) {
   return n < kFreeFall ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(f / n);
 }
 
-FlatAttitude flat_to_attitude(const FlatState& s) {
-  FlatAttitude out;
+namespace {
+// R and body rates; the quaternion is left to the caller.
+void attitude_and_rates(const FlatState& s, FlatAttitude& out) {
   const Eigen::Vector3d f = s.a + Eigen::Vector3d(0, 0, kGravity);
   const double T = f.norm();
   Eigen::Vector3d zb = Eigen::Vector3d::UnitZ(), zb_dot = Eigen::Vector3d::Zero();
@@ -48,13 +49,25 @@ FlatAttitude flat_to_attitude(const FlatState& s) {
   out.R.col(0) = xb;
   out.R.col(1) = yb;
   out.R.col(2) = zb;
-  out.q = Eigen::Quaterniond(out.R);
-  out.q.normalize();
-  if (out.q.w() < 0) out.q.coeffs() *= -1.0;
   out.thrust = T;
   // ż_b = ω × z_b = q·x_b − p·y_b in world coordinates.
   out.body_rate = Eigen::Vector3d(-zb_dot.dot(yb), zb_dot.dot(xb), r);
+}
+}  // namespace
+
+FlatAttitude flat_to_attitude(const FlatState& s) {
+  FlatAttitude out;
+  attitude_and_rates(s, out);
+  out.q = Eigen::Quaterniond(out.R);
+  out.q.normalize();
+  if (out.q.w() < 0) out.q.coeffs() *= -1.0;
   return out;
+}
+
+Eigen::Vector3d flat_body_rate(const FlatState& s) {
+  FlatAttitude out;
+  attitude_and_rates(s, out);
+  return out.body_rate;
 }
 
 double yaw_from_velocity(const Eigen::Vector3d& v, double fallback_yaw, double v_min) {

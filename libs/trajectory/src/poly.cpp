@@ -145,6 +145,43 @@ double min_derivative_norm(const Piece& piece, int d, double* t_at, const Eigen:
   return extreme_norm(piece, d, t_at, offset, [](double a, double b) { return a < b; });
 }
 
+double max_derivative_norm_bound(const Piece& piece, int d, int subdivisions) {
+  if (d < 0 || d > kOrder) return 0.0;
+  const int n = kOrder - d;  // degree of p^(d)
+  const int S = std::max(1, subdivisions);
+  const double h = piece.duration / S;
+  // Binomial coefficients C(i, k), i ≤ 7.
+  double C[kNumCoeffs][kNumCoeffs] = {};
+  for (int i = 0; i <= n; ++i) {
+    C[i][0] = 1.0;
+    for (int k = 1; k <= i; ++k) C[i][k] = C[i - 1][k - 1] + (k < i ? C[i - 1][k] : 0.0);
+  }
+  std::array<Eigen::Vector3d, kNumCoeffs> c;  // monomial coefficients of p^(d) in t
+  for (int k = 0; k <= n; ++k) {
+    double f = 1.0;
+    for (int m = 0; m < d; ++m) f *= static_cast<double>(k + d - m);
+    c[k] = f * piece.coeffs.col(k + d);
+  }
+  double best = 0.0;
+  for (int s = 0; s < S; ++s) {
+    // Taylor shift to the sub-interval start, then scale to τ ∈ [0, 1].
+    std::array<Eigen::Vector3d, kNumCoeffs> a = c;
+    const double t0 = s * h;
+    if (t0 != 0.0) {
+      for (int i = 0; i < n; ++i)
+        for (int k = n - 1; k >= i; --k) a[k] += t0 * a[k + 1];
+    }
+    double hk = 1.0;
+    for (int k = 0; k <= n; ++k, hk *= h) a[k] *= hk;
+    for (int i = 0; i <= n; ++i) {  // Bernstein control point b_i = Σ_{k≤i} C(i,k)/C(n,k)·a_k
+      Eigen::Vector3d b = Eigen::Vector3d::Zero();
+      for (int k = 0; k <= i; ++k) b += (C[i][k] / C[n][k]) * a[k];
+      best = std::max(best, b.norm());
+    }
+  }
+  return best * (1.0 + 1e-12);
+}
+
 void norm_critical_times(const Piece& piece, int d, const Eigen::Vector3d& offset, std::vector<double>& out) {
   std::array<double, kMaxCandidates> buf;
   const int n = critical_times(piece, d, offset, buf);

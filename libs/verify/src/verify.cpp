@@ -14,7 +14,26 @@ namespace {
 using traj::Piece;
 using traj::PieceKind;
 
-constexpr double kLookahead = 1.0;  // nearest-point search beyond the body for clearance skipping [m]
+// Derivatives 0..3 of one piece, pre-scaled so that a sample costs four short Horner loops.
+struct PieceEval {
+  Eigen::Matrix<double, 3, traj::kNumCoeffs> c[5];
+  explicit PieceEval(const Piece& p) {
+    for (int d = 0; d < 5; ++d) {
+      c[d].setZero();
+      for (int k = d; k < traj::kNumCoeffs; ++k) {
+        double f = 1.0;
+        for (int m = 0; m < d; ++m) f *= static_cast<double>(k - m);
+        c[d].col(k - d) = f * p.coeffs.col(k);
+      }
+    }
+  }
+  Eigen::Vector3d eval(int d, double t) const {
+    Eigen::Vector3d r = c[d].col(traj::kOrder - d);
+    for (int k = traj::kOrder - d - 1; k >= 0; --k) r = r * t + c[d].col(k);
+    return r;
+  }
+  traj::State state(double t) const { return {eval(0, t), eval(1, t), eval(2, t), eval(3, t)}; }
+};
 
 int severity(Violation::Kind k) {  // smaller is worse
   switch (k) {
@@ -48,20 +67,21 @@ struct Checker {
 
   bool stop() const { return opts.stop_at_first_violation && rep.worst.has_value(); }
 
+  // `message` is a callable returning the text: formatted only when this becomes the worst.
+  template <typename MessageFn>
   void add(Violation::Kind kind, double t, int piece, const Eigen::Vector3d& where, double amount,
-           std::string message) {
+           MessageFn&& message) {
     ++rep.counts[kind];
     if (rep.worst) {
       const int s = severity(kind), w = severity(rep.worst->kind);
       if (s > w || (s == w && !(amount > rep.worst->amount))) return;
     }
-    rep.worst = Violation{kind, t, where, amount, piece, std::move(message)};
+    rep.worst = Violation{kind, t, where, amount, piece, message()};
   }
 };
 
 // Per-thread scratch, reused across calls: the verifier allocates nothing once warm.
 struct Scratch {
-  std::vector<double> times, crit;
   std::vector<std::uint32_t> near;
 };
 Scratch& scratch() {
@@ -103,6 +123,7 @@ Status VerifierOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("limit_rel_tol", limit_rel_tol, Range::Closed(0, 1), ""));
   TN_RETURN_IF_ERROR(node.get("min_samples_per_piece", min_samples_per_piece, Range::Closed(2, 100000)));
   TN_RETURN_IF_ERROR(node.get("clearance_skipping", clearance_skipping));
+  TN_RETURN_IF_ERROR(node.get("clearance_lookahead", clearance_lookahead_m, Range::OpenClosed(0, 5), "m"));
   TN_RETURN_IF_ERROR(node.get("stop_at_first_violation", stop_at_first_violation));
   TN_RETURN_IF_ERROR(node.get("max_samples", max_samples, Range::Closed(1000, 1e9)));
   TN_RETURN_IF_ERROR(node.get("yaw_v_min", yaw_v_min_mps, Range::OpenClosed(0, 10), "m/s"));
@@ -139,7 +160,7 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
 
   // --- well-formedness: nothing else is meaningful on a malformed trajectory.
   if (pieces.empty()) {
-    chk.add(Violation::kMalformed, 0, -1, Eigen::Vector3d::Zero(), 0, "empty trajectory");
+    chk.add(Violation::kMalformed, 0, -1, Eigen::Vector3d::Zero(), 0, [&] { return std::string("empty trajectory"); });
     return rep;
   }
   double total = 0.0;
@@ -147,10 +168,10 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
     const Piece& p = pieces[i];
     if (!(p.duration > 0) || !std::isfinite(p.duration)) {
       chk.add(Violation::kMalformed, total, i, Eigen::Vector3d::Zero(), 0,
-              str("piece ", i, " has duration ", p.duration, " s (must be finite and > 0)"));
+              [&] { return str("piece ", i, " has duration ", p.duration, " s (must be finite and > 0)"); });
     } else if (!p.coeffs.allFinite()) {
       chk.add(Violation::kMalformed, total, i, Eigen::Vector3d::Zero(), 0,
-              str("piece ", i, " has non-finite coefficients"));
+              [&] { return str("piece ", i, " has non-finite coefficients"); });
     } else {
       total += p.duration;
     }
@@ -168,8 +189,9 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       const Eigen::Vector3d e = pieces[i].derivative(pieces[i].duration, d), s = pieces[i + 1].derivative(0.0, d);
       const double jump = (e - s).norm();
       if (jump > opts.continuity_tol * (1.0 + std::max(e.norm(), s.norm()))) {
-        chk.add(Violation::kContinuity, t_joint, i + 1, s, jump,
-                str(kDeriv[d], " jumps by ", jump, " ", kUnit[d], " between pieces ", i, " and ", i + 1));
+        chk.add(Violation::kContinuity, t_joint, i + 1, s, jump, [&] {
+          return str(kDeriv[d], " jumps by ", jump, " ", kUnit[d], " between pieces ", i, " and ", i + 1);
+        });
       }
     }
   }
@@ -192,108 +214,125 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
   double heading = traj::tangent_yaw(trajectory, 0.0, 0.0, {opts.yaw_v_min_mps, 0.01}).yaw;
   rep.min_thrust = std::numeric_limits<double>::infinity();
   long long sample_budget = opts.max_samples;
+  const double lookahead = opts.clearance_lookahead_m;
+
+  // Limit checks at one instant of piece i (local time t, global tglob).
+  const auto check_limits = [&](int i, double tglob, const traj::State& st) {
+    const double v = st.v.norm(), a = st.a.norm(), j = st.j.norm();
+    const double thrust = (st.a + g_e3).norm();
+    rep.max_speed = std::max(rep.max_speed, v);
+    rep.max_accel = std::max(rep.max_accel, a);
+    rep.max_jerk = std::max(rep.max_jerk, j);
+    rep.max_thrust = std::max(rep.max_thrust, thrust);
+    rep.min_thrust = std::min(rep.min_thrust, thrust);
+    if (v > vehicle.v_max_mps * (1 + tol))
+      chk.add(Violation::kSpeed, tglob, i, st.p, v - vehicle.v_max_mps,
+              [&] { return str("|v| = ", v, " m/s exceeds v_max = ", vehicle.v_max_mps, " m/s"); });
+    if (a > vehicle.a_max_mps2 * (1 + tol))
+      chk.add(Violation::kAccel, tglob, i, st.p, a - vehicle.a_max_mps2,
+              [&] { return str("|a| = ", a, " m/s^2 exceeds a_max = ", vehicle.a_max_mps2, " m/s^2"); });
+    if (j > vehicle.j_max_mps3 * (1 + tol))
+      chk.add(Violation::kJerk, tglob, i, st.p, j - vehicle.j_max_mps3,
+              [&] { return str("|j| = ", j, " m/s^3 exceeds j_max = ", vehicle.j_max_mps3, " m/s^3"); });
+    if (thrust > vehicle.thrust_max_mps2 * (1 + tol))
+      chk.add(Violation::kThrust, tglob, i, st.p, thrust - vehicle.thrust_max_mps2, [&] {
+        return str("thrust ", thrust, " m/s^2 exceeds thrust_max = ", vehicle.thrust_max_mps2, " m/s^2");
+      });
+    if (thrust < vehicle.thrust_min_mps2 * (1 - tol))
+      chk.add(Violation::kThrust, tglob, i, st.p, vehicle.thrust_min_mps2 - thrust, [&] {
+        return str("thrust ", thrust, " m/s^2 is below thrust_min = ", vehicle.thrust_min_mps2, " m/s^2");
+      });
+    // Body rates with yaw along the velocity tangent (held where slow).
+    traj::FlatState fs;
+    fs.v = st.v;
+    fs.a = st.a;
+    fs.j = st.j;
+    const double s2 = st.v.x() * st.v.x() + st.v.y() * st.v.y();
+    if (s2 >= vmin2 && s2 > 0) {
+      heading = std::atan2(st.v.y(), st.v.x());
+      fs.yaw_rate = (st.v.x() * st.a.y() - st.v.y() * st.a.x()) / s2;
+    }
+    fs.yaw = heading;
+    const Eigen::Vector3d w = traj::flat_body_rate(fs);
+    const double wmax = w.cwiseAbs().maxCoeff();
+    rep.max_body_rate = std::max(rep.max_body_rate, wmax);
+    if (wmax > vehicle.body_rate_max_radps * (1 + tol))
+      chk.add(Violation::kBodyRate, tglob, i, st.p, wmax - vehicle.body_rate_max_radps, [&] {
+        return str("body rate (", w.x(), ", ", w.y(), ", ", w.z(),
+                   ") rad/s exceeds body_rate_max = ", vehicle.body_rate_max_radps, " rad/s");
+      });
+  };
 
   double t0 = 0.0;
   for (int i = 0; i < n && !chk.stop(); t0 += pieces[i].duration, ++i) {
     const Piece& pc = pieces[i];
     const double T = pc.duration;
     const bool se3 = pc.kind == PieceKind::kSE3;
-    const double vmax = traj::poly::max_derivative_norm(pc, 1);
-    // Sample times: a uniform grid fine enough for max_step, merged with the extremal instants.
-    const double travel = vmax * T;
-    long long nseg = std::max<long long>(opts.min_samples_per_piece - 1,
-                                         static_cast<long long>(std::ceil(travel / opts.max_step_m)));
-    if (nseg + 1 > sample_budget) {
-      chk.add(Violation::kMalformed, t0, i, pc.position(0), 0,
-              str("piece ", i, " would need ", nseg + 1, " samples (", travel, " m of travel): over max_samples"));
+    const PieceEval ev(pc);
+    // A rigorous speed bound (Bernstein hull) sets the grid: ≤ max_step of travel per step.
+    const double vbound = traj::poly::max_derivative_norm_bound(pc, 1);
+    const double travel = vbound * T;
+    const long long nseg = std::max<long long>(opts.min_samples_per_piece - 1,
+                                               static_cast<long long>(std::ceil(travel / opts.max_step_m)));
+    if (!(nseg + 1 <= sample_budget)) {
+      chk.add(Violation::kMalformed, t0, i, pc.position(0), 0, [&] {
+        return std::string(
+            str("piece ", i, " would need ", nseg + 1, " samples (", travel, " m of travel): over max_samples"));
+      });
       break;
     }
     sample_budget -= nseg + 1;
-    sc.times.clear();
-    if (opts.check_limits) {
-      for (int d = 1; d <= 3; ++d) {
-        traj::poly::norm_critical_times(pc, d, Eigen::Vector3d::Zero(), sc.crit);
-        sc.times.insert(sc.times.end(), sc.crit.begin(), sc.crit.end());
-      }
-      traj::poly::norm_critical_times(pc, 2, g_e3, sc.crit);  // thrust extrema
-      sc.times.insert(sc.times.end(), sc.crit.begin(), sc.crit.end());
-      std::sort(sc.times.begin(), sc.times.end());
-    }
-    const std::size_t ncrit = sc.times.size();
-    // Merge the uniform grid (generated on the fly) with the sorted critical times.
-    std::size_t ci = 0;
-    long long gi = 0;
+    const double inv_vbound = vbound > 0 ? 1.0 / vbound : std::numeric_limits<double>::infinity();
     double safe_until = -1.0;  // local time up to which the bounding sphere is proven free
-    double last_t = -1.0;
-    const double inv_vmax = vmax > 0 ? 1.0 / vmax : std::numeric_limits<double>::infinity();
-    while (!chk.stop()) {
-      const double tg = gi <= nseg ? (gi == nseg ? T : T * static_cast<double>(gi) / static_cast<double>(nseg))
-                                   : std::numeric_limits<double>::infinity();
-      const double tc = ci < ncrit ? sc.times[ci] : std::numeric_limits<double>::infinity();
-      double t;
-      if (tg <= tc) {
-        t = tg;
-        ++gi;
-      } else {
-        t = tc;
-        ++ci;
-      }
-      if (!std::isfinite(t)) break;
-      if (t == last_t) continue;
-      last_t = t;
+    // Sign of d/dt |f|²/2 = f·f' for f = v, a, j, a + g e3 at the previous grid instant: a sign
+    // change brackets an extremum between two grid instants, then refined by bisection.
+    std::array<double, 4> g_prev{};
+    double t_prev = 0.0;
+    for (long long gi = 0; gi <= nseg && !chk.stop(); ++gi) {
+      const double t = gi == nseg ? T : T * static_cast<double>(gi) / static_cast<double>(nseg);
       ++rep.samples;
-      const traj::State st = pc.state(t);
+      const traj::State st = ev.state(t);
       const double tglob = t0 + t;
 
       if (opts.check_limits) {
-        const double v = st.v.norm(), a = st.a.norm(), j = st.j.norm();
-        const Eigen::Vector3d f = st.a + g_e3;
-        const double thrust = f.norm();
-        rep.max_speed = std::max(rep.max_speed, v);
-        rep.max_accel = std::max(rep.max_accel, a);
-        rep.max_jerk = std::max(rep.max_jerk, j);
-        rep.max_thrust = std::max(rep.max_thrust, thrust);
-        rep.min_thrust = std::min(rep.min_thrust, thrust);
-        if (v > vehicle.v_max_mps * (1 + tol))
-          chk.add(Violation::kSpeed, tglob, i, st.p, v - vehicle.v_max_mps,
-                  str("|v| = ", v, " m/s exceeds v_max = ", vehicle.v_max_mps, " m/s"));
-        if (a > vehicle.a_max_mps2 * (1 + tol))
-          chk.add(Violation::kAccel, tglob, i, st.p, a - vehicle.a_max_mps2,
-                  str("|a| = ", a, " m/s^2 exceeds a_max = ", vehicle.a_max_mps2, " m/s^2"));
-        if (j > vehicle.j_max_mps3 * (1 + tol))
-          chk.add(Violation::kJerk, tglob, i, st.p, j - vehicle.j_max_mps3,
-                  str("|j| = ", j, " m/s^3 exceeds j_max = ", vehicle.j_max_mps3, " m/s^3"));
-        if (thrust > vehicle.thrust_max_mps2 * (1 + tol))
-          chk.add(Violation::kThrust, tglob, i, st.p, thrust - vehicle.thrust_max_mps2,
-                  str("thrust ", thrust, " m/s^2 exceeds thrust_max = ", vehicle.thrust_max_mps2, " m/s^2"));
-        if (thrust < vehicle.thrust_min_mps2 * (1 - tol))
-          chk.add(Violation::kThrust, tglob, i, st.p, vehicle.thrust_min_mps2 - thrust,
-                  str("thrust ", thrust, " m/s^2 is below thrust_min = ", vehicle.thrust_min_mps2, " m/s^2"));
-        // Body rates with yaw along the velocity tangent (held where slow).
-        traj::FlatState fs;
-        fs.v = st.v;
-        fs.a = st.a;
-        fs.j = st.j;
-        const double s2 = st.v.x() * st.v.x() + st.v.y() * st.v.y();
-        if (s2 >= vmin2 && s2 > 0) {
-          heading = std::atan2(st.v.y(), st.v.x());
-          fs.yaw_rate = (st.v.x() * st.a.y() - st.v.y() * st.a.x()) / s2;
+        check_limits(i, tglob, st);
+        const Eigen::Vector3d snap = ev.eval(4, t);
+        const std::array<double, 4> g = {st.v.dot(st.a), st.a.dot(st.j), st.j.dot(snap), (st.a + g_e3).dot(st.j)};
+        for (int k = 0; gi > 0 && k < 4; ++k) {
+          const bool max_inside = g_prev[k] > 0 && g[k] < 0;
+          const bool min_inside = k == 3 && g_prev[k] < 0 && g[k] > 0;  // thrust minimum
+          if (!max_inside && !min_inside) continue;
+          const auto gk = [&](double tt) {
+            switch (k) {
+              case 0:
+                return ev.eval(1, tt).dot(ev.eval(2, tt));
+              case 1:
+                return ev.eval(2, tt).dot(ev.eval(3, tt));
+              case 2:
+                return ev.eval(3, tt).dot(ev.eval(4, tt));
+              default:
+                return (ev.eval(2, tt) + g_e3).dot(ev.eval(3, tt));
+            }
+          };
+          double lo = t_prev, hi = t;
+          const double sign_lo = g_prev[k] > 0 ? 1.0 : -1.0;
+          for (int it = 0; it < 60 && hi - lo > 1e-14 * (1.0 + T); ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (gk(mid) * sign_lo > 0 ? lo : hi) = mid;
+          }
+          const double te = 0.5 * (lo + hi);
+          ++rep.samples;
+          check_limits(i, t0 + te, ev.state(te));
         }
-        fs.yaw = heading;
-        const Eigen::Vector3d w = traj::flat_to_attitude(fs).body_rate;
-        const double wmax = w.cwiseAbs().maxCoeff();
-        rep.max_body_rate = std::max(rep.max_body_rate, wmax);
-        if (wmax > vehicle.body_rate_max_radps * (1 + tol))
-          chk.add(Violation::kBodyRate, tglob, i, st.p, wmax - vehicle.body_rate_max_radps,
-                  str("body rate (", w.x(), ", ", w.y(), ", ", w.z(),
-                      ") rad/s exceeds body_rate_max = ", vehicle.body_rate_max_radps, " rad/s"));
+        g_prev = g;
+        t_prev = t;
       }
 
       if (bounds_grid) {
         const double out = std::max((box_lo - st.p).cwiseMax(st.p - box_hi).maxCoeff(), 0.0);
         if (out > 0)
           chk.add(Violation::kOutOfBounds, tglob, i, st.p, out,
-                  str("centre ", out, " m outside the map box ", vec(box_lo), "..", vec(box_hi)));
+                  [&] { return str("centre ", out, " m outside the map box ", vec(box_lo), "..", vec(box_hi)); });
       }
 
       // --- collision
@@ -301,30 +340,26 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       ++rep.collision_queries;
       std::uint32_t idx = 0;
       double D = 0.0;
-      bool inside_bounding = false;
       if (opts.clearance_skipping) {
-        const bool found = obstacles.nearest(st.p, R + kLookahead, idx, D);
-        if (!found) {
-          safe_until = t + kLookahead * inv_vmax;
+        if (!obstacles.nearest(st.p, R + lookahead, idx, D)) {
+          safe_until = t + lookahead * inv_vbound;
           continue;
         }
         rep.min_clearance = std::min(rep.min_clearance, D - R);
         if (D > R) {
-          safe_until = t + (D - R) * inv_vmax;
+          safe_until = t + (D - R) * inv_vbound;
           continue;
         }
-        inside_bounding = true;
       } else {
-        inside_bounding = obstacles.any_within(st.p, R);
-        if (!inside_bounding) continue;
+        if (!obstacles.any_within(st.p, R)) continue;
         obstacles.nearest(st.p, R, idx, D);
         rep.min_clearance = std::min(rep.min_clearance, D - R);
       }
-      if (!inside_bounding) continue;
       if (!se3) {
-        chk.add(Violation::kCollision, tglob, i, st.p, R - D,
-                str("obstacle point ", vec(obstacles.points()[idx]), " is ", D,
-                    " m from the centre, inside the sphere r + margin = ", R, " m (penetration ", R - D, " m)"));
+        chk.add(Violation::kCollision, tglob, i, st.p, R - D, [&] {
+          return str("obstacle point ", vec(obstacles.points()[idx]), " is ", D,
+                     " m from the centre, inside the sphere r + margin = ", R, " m (penetration ", R - D, " m)");
+        });
         continue;
       }
       // SE3: exact ellipsoid test on the points inside the bounding sphere.
@@ -345,9 +380,10 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
         }
       }
       if (depth >= 0) {
-        chk.add(Violation::kCollision, tglob, i, st.p, depth,
-                str("obstacle point ", vec(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(", R,
-                    ", ", R, ", ", Rh, ") m with thrust axis ", vec(zb), " (penetration ", depth, " m)"));
+        chk.add(Violation::kCollision, tglob, i, st.p, depth, [&] {
+          return str("obstacle point ", vec(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(", R,
+                     ", ", R, ", ", Rh, ") m with thrust axis ", vec(zb), " (penetration ", depth, " m)");
+        });
       }
     }
   }

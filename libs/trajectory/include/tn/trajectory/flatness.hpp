@@ -43,6 +43,9 @@ struct FlatAttitude {
 
 FlatAttitude flat_to_attitude(const FlatState& s);
 
+/// Just the body rates of flat_to_attitude (no quaternion): for inner loops such as the verifier.
+Eigen::Vector3d flat_body_rate(const FlatState& s);
+
 /// Just z_b = normalize(a + g·e3) (e3 in free fall): all that the axisymmetric body ellipsoid
 /// R·diag(r, r, h) depends on.
 Eigen::Vector3d thrust_axis(const Eigen::Vector3d& a);

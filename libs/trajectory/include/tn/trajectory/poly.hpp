@@ -35,6 +35,12 @@ double max_derivative_norm(const Piece& piece, int d, double* t_at = nullptr,
 double min_derivative_norm(const Piece& piece, int d, double* t_at = nullptr,
                            const Eigen::Vector3d& offset = Eigen::Vector3d::Zero());
 
+/// A cheap upper bound on max over the piece of |p^(d)(t)| (d = 0..7): the largest norm of the
+/// Bernstein control points of p^(d) on each of `subdivisions` equal sub-intervals (the curve lies
+/// in their convex hull). Never below the true maximum (up to round-off); the excess shrinks
+/// quadratically with the number of sub-intervals (a few percent at 4 on typical pieces).
+double max_derivative_norm_bound(const Piece& piece, int d, int subdivisions = 4);
+
 /// Times (local, sorted, in [0, duration], end points included) at which |p^(d) + offset|² is
 /// stationary: the candidates for its extrema. Writes to `out` (cleared first).
 void norm_critical_times(const Piece& piece, int d, const Eigen::Vector3d& offset, std::vector<double>& out);

@@ -7,7 +7,7 @@
 
 namespace tn::traj {
 
-inline constexpr int kOrder = 7;           ///< Polynomial degree.
+inline constexpr int kOrder = 7;  ///< Polynomial degree.
 inline constexpr int kNumCoeffs = kOrder + 1;
 using Coeffs = Eigen::Matrix<double, 3, kNumCoeffs>;  ///< coeffs(axis, k) multiplies t^k.
 

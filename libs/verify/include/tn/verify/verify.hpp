@@ -11,17 +11,18 @@
 //                   flatness map (tn::traj::flat_to_attitude) with yaw along the velocity tangent.
 //                   The body ellipsoid is symmetric about its thrust axis z_b, so only
 //                   z_b = normalize(a + g e3) matters for the test; yaw affects body rates only.
-//     Sampling: at least every max_step_m of travel (Δt = max_step / max|v| of the piece), never
-//     fewer than min_samples_per_piece, plus each piece's ends and the instants of extremal |v|, |a|,
-//     |j| and thrust. Between samples the test is made continuous by clearance skipping: at a sample
-//     whose nearest obstacle point lies at distance D > R (R = r + m, the bounding sphere), every
-//     instant until (D − R)/max|v| later is provably free and is not re-queried. Where the clearance
-//     is smaller, every sample is tested, so between two consecutive tested samples the body moves
-//     ≤ max_step_m; the residual sagitta of an unsampled graze is ≤ max_step²/(8R) (≈ 0.04 mm by
-//     default), covered by the margin.
+//     Sampling: a uniform grid per piece with at most max_step_m of travel per step (Δt = max_step /
+//     V, V ≥ max|v| a rigorous Bernstein-hull bound of the piece's speed), never fewer than
+//     min_samples_per_piece instants, ends included. Clearance skipping: at an instant whose nearest
+//     obstacle point lies at distance D > R (R = r + m, the bounding sphere), every instant until
+//     (D − R)/V later is provably free and is not queried. Where the clearance is smaller, every grid
+//     instant is tested, so between two tested instants the body moves ≤ max_step_m; the residual
+//     sagitta of an unsampled graze is ≤ max_step²/(8R) (≈ 0.04 mm by default), covered by the margin.
 //   * limits (when check_limits): |v| ≤ v_max, |a| ≤ a_max, |j| ≤ j_max, thrust |a + g e3| within
-//     [thrust_min, thrust_max] — all exact per piece (roots of the derivative of the squared norm) —
-//     and every body-rate component ≤ body_rate_max (sampled), each with a relative tolerance.
+//     [thrust_min, thrust_max] at every grid instant and at the extrema between them: a sign change
+//     of d/dt|f|² between two grid instants is refined by bisection on the exact polynomial (two
+//     extrema closer than one grid step can hide each other; the error is second order in the step).
+//     Every body-rate component ≤ body_rate_max on the grid. Each limit has a relative tolerance.
 //   * bounds (when a grid is given): the centre p(t) stays inside the grid's box.
 //
 // Cost: about one point-index query per few centimetres of trajectory near obstacles, fewer in the
@@ -60,6 +61,9 @@ struct VerifierOptions {
   int min_samples_per_piece = 20;
   /// Skip collision queries where the clearance proves the body free (see the header comment).
   bool clearance_skipping = true;
+  /// How far beyond the bounding sphere the nearest-point query looks for clearance [m], (0, 5].
+  /// Larger skips further in the open but scans more points near walls.
+  double clearance_lookahead_m = 0.3;
   /// Stop at the first violation found (faster for rejections; `worst` is then the first).
   bool stop_at_first_violation = false;
   /// Refuse (kMalformed) trajectories needing more samples than this [-], [1000, 1e9].
@@ -68,7 +72,8 @@ struct VerifierOptions {
   double yaw_v_min_mps = 0.1;
 
   /// Reads the keys safety_margin [m], max_step [m], continuity_tol, check_limits, limit_rel_tol,
-  /// min_samples_per_piece, clearance_skipping, stop_at_first_violation, max_samples, yaw_v_min [m/s]
+  /// min_samples_per_piece, clearance_skipping, clearance_lookahead [m], stop_at_first_violation,
+  /// max_samples, yaw_v_min [m/s]
   /// (all optional) from `node`. Does not call finish().
   Status load(const ConfigNode& node);
 };
@@ -97,7 +102,7 @@ struct VerifyReport {
   int collision_queries = 0;                       ///< Point-index queries made (the rest were skipped by clearance).
   std::array<int, Violation::kNumKinds> counts{};  ///< Violating instants per kind.
   double duration_s = 0.0;                         ///< Trajectory duration [s].
-  /// Exact maxima over the trajectory (those of the checked pieces when stopped early).
+  /// Maxima over the grid and the refined extrema (those of the checked pieces when stopped early).
   double max_speed = 0.0, max_accel = 0.0, max_jerk = 0.0, min_thrust = 0.0, max_thrust = 0.0;
   double max_body_rate = 0.0;  ///< Largest |ω_i| over the samples [rad/s].
   /// Smallest D − (r + margin) over the collision queries, D the distance from the centre to the
