@@ -162,9 +162,9 @@ TEST(Maze, WallsBlockTheSphereButTheGapCentreLineIsFree) {
         ASSERT_LT(m->lrm.to_center(m->lrm.unlinear(l)).x(), wall_x) << "seed " << seed;
       }
     }
-    // The raw HRM leaves every gap open: the goal is reachable from the start.
-    const auto reach_hrm = flood(m->hrm_raw, m->hrm_raw.to_index(w->start));
-    EXPECT_TRUE(reach_hrm[m->hrm_raw.linear(m->hrm_raw.to_index(w->goal))]) << "seed " << seed;
+    // The inflated HRM (the HRS's map) still leaves every gap open: the goal is reachable.
+    const auto reach_hrm = flood(m->hrm, m->hrm.to_index(w->start));
+    EXPECT_TRUE(reach_hrm[m->hrm.linear(m->hrm.to_index(w->goal))]) << "seed " << seed;
     // Along each gap's centre line no sample is within h + 0.05 m.
     for (const Gap& g : w->gaps) {
       for (double s = -0.3; s <= 0.3; s += 0.01) {
