@@ -1,0 +1,170 @@
+#pragma once
+// Corridor-constrained MINCO trajectory optimisation (Wang et al. 2022, GCOPTER; paper Sec. III-C and
+// IV-C/D): R3 (a point in shrunk polytopes) and SE(3) (the body ellipsoid R(t)·diag(r, r, h) in the
+// polytopes, eq. (6)), with velocity, acceleration, jerk, thrust and body-rate limits, minimising
+//   J = ρ Σ T_i + w_E ∫‖p⁽⁴⁾‖² + Σ_pieces Σ_samples Δt_k Σ_c w_c φ_μ(g_c(t_k))
+// by L-BFGS over unconstrained variables:
+//   * durations T_i = T(τ_i), GCOPTER's C² rational map T = (τ²/2 + τ + 1) for τ > 0 and
+//     1/(τ²/2 − τ + 1) for τ ≤ 0 (positive, ≈ quadratic growth; better scaled than e^τ);
+//   * inner waypoints in a V-representation: q = Σ_j (ξ_j² / ‖ξ‖²) v_j over the vertices v_j of the
+//     polytope that must contain it (the overlap P_k ∩ P_{k+1} at a corridor boundary, P_k for a
+//     waypoint inside one corridor), so a waypoint can never leave the overlap (GCOPTER style). When
+//     that polytope is empty (e.g. an R3 corridor shrunk to nothing) the waypoint is a free R³
+//     variable and only the penalties act (the problem is then reported infeasible);
+//   * optionally the head and/or tail velocity, acceleration and jerk (free_*_vaj).
+// φ_μ is the C² smoothed one-sided L1 penalty: 0 for x ≤ 0, x³/μ² − x⁴/(2μ³) on (0, μ), x − μ/2 beyond.
+// Constraints g_c, each in its own unit: corridor faces (n·p − b + margin [m], or for SE(3)
+// √(r² − (r² − h²)(n·z_b)²) + n·p − b + margin), ‖v‖ − v_max, ‖a‖ − a_max, ‖j‖ − j_max,
+// f − f_max and f_min − f (f = ‖a + g e3‖), ‖ω‖ − ω_max (the norm bounds each body axis too), all
+// integrated with trapezoidal weights on `samples_per_piece` intervals. All gradients are analytic
+// (flatness.hpp for thrust, z_b and ω), pulled back through MINCO in O(M).
+//
+// Allocation: `TrajectoryOptimizer::setup` allocates; `cost()` (one cost+gradient evaluation) does
+// not. `optimize()` is the one-shot convenience wrapper.
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tn/core/config.hpp"
+#include "tn/core/status.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/optim/lbfgs.hpp"
+#include "tn/optim/minco.hpp"
+#include "tn/optim/polytope.hpp"
+#include "tn/trajectory/trajectory.hpp"
+
+namespace tn::optim {
+
+struct OptimProblem {
+  traj::State head;                             ///< Start state (p fixed; v, a, j fixed unless free_head_vaj).
+  traj::State tail;                             ///< End state (p fixed; v, a, j fixed unless free_tail_vaj).
+  bool free_head_vaj = false;                   ///< v, a, j at the head become variables (initial guess: head.v/a/j).
+  bool free_tail_vaj = false;                   ///< v, a, j at the tail become variables (initial guess: tail.v/a/j).
+  std::vector<HPolytope> corridors;             ///< In flight order; consecutive ones must overlap. Rows any norm.
+  std::vector<int> pieces_per_corridor;         ///< Empty: OptimOptions::default_pieces_per_corridor each.
+  traj::PieceKind kind = traj::PieceKind::kR3;  ///< kR3: p(t) ∈ P (caller shrank P by r); kSE3: eq. (6).
+  double radius = 0.25;                         ///< r: body ellipsoid half-axes in the rotor plane [m] (kSE3).
+  double half_height = 0.08;                    ///< h: body ellipsoid half-axis along z_b [m] (kSE3), ≤ r.
+  double v_max = 6.0;                           ///< Speed limit [m/s], > 0.
+  double a_max = 20.0;                          ///< Acceleration-norm limit [m/s²], > 0.
+  double j_max = 100.0;                         ///< Jerk-norm limit [m/s³], > 0.
+  double thrust_min = 0.5 * kGravity;           ///< Collective thrust per unit mass [m/s²], ≥ 0.
+  double thrust_max = 3.0 * kGravity;           ///< [m/s²], > thrust_min.
+  double body_rate_max = 8.0;                   ///< Bound on ‖ω‖ [rad/s], > 0.
+  Eigen::Matrix3Xd initial_waypoints;           ///< Optional, 3 × (M − 1) inner waypoints; empty: overlap centroids.
+  Eigen::VectorXd initial_durations;            ///< Optional, M durations [s] > 0; empty: from distances and v_max.
+
+  /// Copies body shape and limits from the vehicle configuration.
+  void set_vehicle(const VehicleConfig& v);
+};
+
+struct OptimOptions {
+  // --- cost weights (all ≥ 0)
+  double weight_time = 4096.0;       ///< ρ, per second of duration [1/s].
+  double weight_energy = 1.0;        ///< Per m²/s⁷ of ∫‖snap‖².
+  double weight_corridor = 1e5;      ///< Per m·s of corridor violation.
+  double weight_velocity = 1e4;      ///< Per (m/s)·s.
+  double weight_acceleration = 1e4;  ///< Per (m/s²)·s.
+  double weight_jerk = 1e3;          ///< Per (m/s³)·s.
+  double weight_thrust = 1e4;        ///< Per (m/s²)·s.
+  double weight_body_rate = 1e4;     ///< Per (rad/s)·s.
+  // --- penalty shape and integration
+  int samples_per_piece = 16;           ///< Trapezoid intervals per piece, [2, 256].
+  double corridor_margin_m = 0.02;      ///< Safety margin: faces are b − margin [m], [0, 1].
+  double penalty_smoothing = 1e-2;      ///< μ of φ_μ, in each constraint's unit, (0, 1].
+  double yaw_rate_epsilon_mps = 0.3;    ///< ε of the regularised yaw rate [m/s], (0, 10].
+  int default_pieces_per_corridor = 1;  ///< When OptimProblem::pieces_per_corridor is empty, [1, 8].
+  double initial_speed_fraction = 0.5;  ///< Initial durations: distance / (fraction · v_max), (0, 1].
+  // --- L-BFGS
+  int lbfgs_memory = 16;                  ///< [1, 64].
+  int max_iterations = 400;               ///< [1, 100000].
+  double gradient_tolerance = 1e-6;       ///< Relative ∞-norm, [0, 1).
+  double relative_cost_tolerance = 1e-4;  ///< Relative decrease over 3 iterations, [0, 1).
+  int max_linesearch = 60;                ///< [1, 200].
+  // --- penalty continuation: when the result is infeasible, the weights of the violated families are
+  // multiplied by the factor and L-BFGS is warm-started again, at most this many times.
+  int max_penalty_escalations = 2;        ///< [0, 10].
+  double penalty_escalation_factor = 10;  ///< [1, 1000].
+  // --- feasibility verdict (on a dense resampling, against the true faces b and limits)
+  int check_samples_per_piece = 64;    ///< [2, 4096].
+  double corridor_tolerance_m = 1e-3;  ///< Largest accepted face violation [m], [0, 1].
+  double limit_tolerance_rel = 0.02;   ///< Largest accepted limit violation, relative to the limit, [0, 1].
+
+  /// Reads any subset of the keys below (a missing key keeps its default):
+  ///   weights: {time, energy, corridor, velocity, acceleration, jerk, thrust, body_rate}
+  ///   samples_per_piece, corridor_margin, penalty_smoothing, yaw_rate_epsilon,
+  ///   default_pieces_per_corridor, initial_speed_fraction,
+  ///   lbfgs: {memory, max_iterations, gradient_tolerance, relative_cost_tolerance, max_linesearch},
+  ///   max_penalty_escalations, penalty_escalation_factor,
+  ///   check: {samples_per_piece, corridor_tolerance, limit_tolerance_rel}
+  Status load(const ConfigNode& node);
+  /// Checks the documented bounds.
+  Status validate() const;
+};
+
+/// The weighted parts of the cost J.
+struct CostTerms {
+  double time = 0, energy = 0, corridor = 0, velocity = 0, acceleration = 0, jerk = 0, thrust = 0, body_rate = 0;
+  std::string to_string() const;
+};
+
+struct OptimSummary {
+  bool converged = false;  ///< L-BFGS met a tolerance AND the result is feasible (below).
+  bool feasible = false;   ///< worst violation within the tolerances.
+  int iterations = 0;      ///< L-BFGS iterations (all rounds).
+  int escalations = 0;     ///< Penalty-escalation rounds used.
+  int evaluations = 0;     ///< Cost+gradient evaluations.
+  double initial_cost = 0.0;
+  double final_cost = 0.0;  ///< With the (possibly escalated) weights of the last round.
+  CostTerms initial_terms, final_terms;
+  double worst_violation = 0.0;  ///< Max over dense samples of all violations, each in its unit (0 if none).
+  std::string worst_constraint;  ///< Which one: "corridor[2] (piece 3)", "velocity", ... or "none".
+  double duration = 0.0;         ///< Total trajectory duration [s].
+  double solve_time_ms = 0.0;    ///< Wall time of setup + solve [ms] (Stopwatch).
+  std::string stop_reason;       ///< Why L-BFGS stopped, plus the feasibility verdict.
+  std::string brief() const;     ///< One line, Ceres style.
+};
+
+struct OptimResult {
+  Status status;          ///< Not OK only for malformed input (then traj is empty).
+  traj::Trajectory traj;  ///< All pieces of kind OptimProblem::kind.
+  OptimSummary summary;
+};
+
+/// One-shot: setup + solve.
+OptimResult optimize(const OptimProblem& problem, const OptimOptions& options = {});
+
+/// Reusable optimiser: `setup` allocates the workspace (vertex enumeration, MINCO, L-BFGS); `solve`
+/// runs from the initial guess. The cost function is public for gradient tests and benchmarks.
+class TrajectoryOptimizer {
+ public:
+  TrajectoryOptimizer();
+  ~TrajectoryOptimizer();
+  TrajectoryOptimizer(const TrajectoryOptimizer&) = delete;
+  TrajectoryOptimizer& operator=(const TrajectoryOptimizer&) = delete;
+
+  Status setup(const OptimProblem& problem, const OptimOptions& options);
+  OptimResult solve();
+
+  /// Dimension of the variable vector x.
+  int dimension() const;
+  /// The initial guess as a variable vector.
+  const Eigen::VectorXd& initial_x() const;
+  /// J(x) and ∂J/∂x (no allocation).
+  double cost(const Eigen::VectorXd& x, Eigen::VectorXd& grad);
+  /// The parts of the cost at the last `cost` call.
+  CostTerms last_terms() const;
+  /// Trajectory of a variable vector.
+  traj::Trajectory trajectory(const Eigen::VectorXd& x);
+  /// Worst violation of a trajectory against the problem's true constraints (dense sampling).
+  double worst_violation(const traj::Trajectory& t, std::string* which = nullptr) const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tn::optim

@@ -1,0 +1,64 @@
+// Benchmarks of libs/optim. Run: build/bin/bench_optim --benchmark_repetitions=5 --benchmark_report_aggregates_only
+#include <benchmark/benchmark.h>
+
+#include "../../tests/optim/scenes.hpp"
+
+namespace tn::optim {
+namespace {
+
+void BM_SE3_Slot(benchmark::State& state) {
+  const OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
+  OptimSummary last;
+  for (auto _ : state) {
+    const OptimResult r = optimize(p);
+    benchmark::DoNotOptimize(r.traj.size());
+    last = r.summary;
+  }
+  state.counters["iters"] = last.iterations;
+  state.counters["evals"] = last.evaluations;
+  state.counters["converged"] = last.converged;
+}
+BENCHMARK(BM_SE3_Slot)->Unit(benchmark::kMillisecond);
+
+void BM_SE3_Slot_FreeEnds(benchmark::State& state) {
+  OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
+  p.free_head_vaj = p.free_tail_vaj = true;
+  OptimSummary last;
+  for (auto _ : state) {
+    const OptimResult r = optimize(p);
+    benchmark::DoNotOptimize(r.traj.size());
+    last = r.summary;
+  }
+  state.counters["iters"] = last.iterations;
+  state.counters["evals"] = last.evaluations;
+  state.counters["converged"] = last.converged;
+}
+BENCHMARK(BM_SE3_Slot_FreeEnds)->Unit(benchmark::kMillisecond);
+
+void BM_R3_TenBoxes(benchmark::State& state) {
+  const OptimProblem p = test::bent_corridor_problem();
+  OptimSummary last;
+  for (auto _ : state) {
+    const OptimResult r = optimize(p);
+    benchmark::DoNotOptimize(r.traj.size());
+    last = r.summary;
+  }
+  state.counters["iters"] = last.iterations;
+  state.counters["evals"] = last.evaluations;
+  state.counters["converged"] = last.converged;
+}
+BENCHMARK(BM_R3_TenBoxes)->Unit(benchmark::kMillisecond);
+
+void BM_CostEval_SE3(benchmark::State& state) {
+  const OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
+  TrajectoryOptimizer opt;
+  if (!opt.setup(p, OptimOptions{}).ok()) state.SkipWithError("setup");
+  Eigen::VectorXd x = opt.initial_x(), g(opt.dimension());
+  for (auto _ : state) benchmark::DoNotOptimize(opt.cost(x, g));
+}
+BENCHMARK(BM_CostEval_SE3)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace tn::optim
+
+BENCHMARK_MAIN();

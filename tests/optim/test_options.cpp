@@ -1,0 +1,94 @@
+#include <gtest/gtest.h>
+
+#include "scenes.hpp"
+
+namespace tn::optim {
+namespace {
+
+TEST(OptimOptions, LoadsYamlWithBoundsAndUnknownKeys) {
+  auto node = ConfigNode::parse(
+      "weights: {time: 200, corridor: 5.0e4}\nsamples_per_piece: 24\ncorridor_margin: 0.05\n"
+      "lbfgs: {memory: 8, max_iterations: 100}\ncheck: {corridor_tolerance: 0.002}\n",
+      "optim.yaml");
+  ASSERT_TRUE(node.ok());
+  OptimOptions o;
+  ASSERT_TRUE(o.load(*node).ok());
+  EXPECT_TRUE(node->finish().ok());
+  EXPECT_DOUBLE_EQ(o.weight_time, 200);
+  EXPECT_DOUBLE_EQ(o.weight_corridor, 5e4);
+  EXPECT_EQ(o.samples_per_piece, 24);
+  EXPECT_DOUBLE_EQ(o.corridor_margin_m, 0.05);
+  EXPECT_EQ(o.lbfgs_memory, 8);
+  EXPECT_EQ(o.max_iterations, 100);
+  EXPECT_DOUBLE_EQ(o.corridor_tolerance_m, 0.002);
+  EXPECT_DOUBLE_EQ(o.weight_energy, OptimOptions{}.weight_energy);  // untouched default
+
+  auto bad = ConfigNode::parse("samples_per_piece: 1\n", "optim.yaml");
+  ASSERT_TRUE(bad.ok());
+  const Status st = OptimOptions{}.load(*bad);
+  EXPECT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("samples_per_piece"), std::string::npos) << st.message();
+
+  auto unknown = ConfigNode::parse("weights: {tiem: 3}\n", "optim.yaml");
+  ASSERT_TRUE(unknown.ok());
+  ASSERT_TRUE(OptimOptions{}.load(*unknown).ok());
+  EXPECT_FALSE(unknown->finish().ok());
+}
+
+TEST(Optimize, MalformedProblemsGiveStatus) {
+  const OptimProblem good = test::SlotScene().problem(traj::PieceKind::kSE3);
+  {
+    OptimProblem p = good;
+    p.corridors.clear();
+    EXPECT_FALSE(optimize(p).status.ok());
+  }
+  {
+    OptimProblem p = good;
+    p.corridors[1].b.resize(3);
+    const auto r = optimize(p);
+    EXPECT_FALSE(r.status.ok());
+    EXPECT_NE(r.status.message().find("corridors[1]"), std::string::npos) << r.status.message();
+    EXPECT_TRUE(r.traj.empty());
+    EXPECT_FALSE(r.summary.converged);
+  }
+  {
+    OptimProblem p = good;
+    p.pieces_per_corridor = {1, 2};
+    EXPECT_FALSE(optimize(p).status.ok());
+  }
+  {
+    OptimProblem p = good;
+    p.initial_durations = Eigen::VectorXd::Constant(3, -1.0);
+    EXPECT_FALSE(optimize(p).status.ok());
+  }
+  {
+    OptimProblem p = good;
+    p.half_height = 0.5;  // > radius
+    EXPECT_FALSE(optimize(p).status.ok());
+  }
+  {
+    OptimProblem p = good;
+    p.head.v.x() = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_FALSE(optimize(p).status.ok());
+  }
+  {
+    OptimOptions o;
+    o.samples_per_piece = 0;
+    EXPECT_FALSE(optimize(good, o).status.ok());
+  }
+}
+
+TEST(Polytope, VerticesOfBoxAndOverlap) {
+  const HPolytope b1 = test::box({0, 0, 0}, {2, 1, 1}), b2 = test::box({1.5, 0.5, -1}, {3, 3, 3});
+  EXPECT_EQ(vertices(b1).cols(), 8);
+  const Eigen::Matrix3Xd v = vertices(intersection(b1, b2));
+  ASSERT_EQ(v.cols(), 8);
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_LE(max_violation(b1, v.col(i)), 1e-9);
+    EXPECT_LE(max_violation(b2, v.col(i)), 1e-9);
+  }
+  EXPECT_EQ(vertices(intersection(b1, test::box({5, 5, 5}, {6, 6, 6}))).cols(), 0);
+}
+
+}  // namespace
+}  // namespace tn::optim
