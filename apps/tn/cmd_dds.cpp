@@ -156,14 +156,15 @@ int send_trajectory(const tn::cli::Args& args) {
     if (!msg) return failed(msg.status());
     msg->header().stamp_ns(clock.now());  // as late as possible: the latency is measured from here
     if (auto s = pub->publish(*msg); !s.ok()) return failed(s);
+    // Keep last 1: the next write would replace this sample before a reader that is still
+    // completing discovery has it. Waiting for the acknowledgment delivers every sample.
+    if (auto s = pub->wait_for_acknowledgments(5.0); !s.ok()) return failed(s);
     if (dump) dump << "sample " << i << '\n' << tt::canonical_dump(*msg);
     std::printf("sent plan %llu: %zu pieces, %.3f s\n", static_cast<unsigned long long>(meta.plan_id), traj.size(),
                 traj.duration());
     std::fflush(stdout);
   }
   if ((*shutdown)->requested()) return failed(tn::Error(tn::ErrorCode::kCancelled, "interrupted"));
-  // Reliable + transient local: stay until every matched reader has every sample.
-  if (auto s = pub->wait_for_acknowledgments(5.0); !s.ok()) return failed(s);
   return kExitOk;
 }
 

@@ -56,6 +56,13 @@
           <kind>TRANSIENT_LOCAL</kind>
         </durability>
       </qos>
+      <times>
+        <!-- Heartbeat every 100 ms (default 3 s): quick repair of a lost sample or fragment. -->
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <!-- state: mission, map, trajectory — a late joiner gets the latest sample -->
@@ -164,6 +171,13 @@
           <kind>VOLATILE</kind>
         </durability>
       </qos>
+      <times>
+        <!-- Heartbeat every 100 ms (default 3 s): quick repair of a lost sample or fragment. -->
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <!-- event: planner status, heartbeat — every sample, no history for late joiners -->

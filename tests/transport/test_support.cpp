@@ -51,6 +51,9 @@ void expect_profiles_as_configured() {
       EXPECT_EQ(got->transient_local, want.transient_local);
       EXPECT_EQ(got->keep_all, want.keep_all);
       EXPECT_EQ(got->history_depth, want.history_depth);
+      if (writer && want.reliable) {
+        EXPECT_DOUBLE_EQ(got->heartbeat_period_s, 0.1);
+      }
     }
   }
 }

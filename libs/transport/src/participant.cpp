@@ -210,8 +210,10 @@ Expected<QosSummary> writer_profile_qos(QosClass qos) {
   eprosima::fastrtps::PublisherAttributes a;
   if (xml::XMLProfileManager::fillPublisherAttributes(writer_profile_name(qos), a, false) != xml::XMLP_ret::XML_OK)
     return Error(ErrorCode::kNotFound, "no data_writer profile '", writer_profile_name(qos), "' is loaded");
-  return summarize(a.topic, a.qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
-                   a.qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  QosSummary s = summarize(a.topic, a.qos.m_reliability.kind == dds::RELIABLE_RELIABILITY_QOS,
+                           a.qos.m_durability.kind == dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  s.heartbeat_period_s = a.times.heartbeatPeriod.to_ns() * 1e-9;
+  return s;
 }
 
 Expected<QosSummary> reader_profile_qos(QosClass qos) {

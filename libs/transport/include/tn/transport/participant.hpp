@@ -45,7 +45,8 @@ struct QosSummary {
   bool reliable = false;
   bool transient_local = false;  ///< false: volatile (transient/persistent are not used).
   bool keep_all = false;
-  int history_depth = 0;  ///< Keep-last depth (meaningless when keep_all).
+  int history_depth = 0;          ///< Keep-last depth (meaningless when keep_all).
+  double heartbeat_period_s = 0;  ///< Reliable writers: heartbeat period [s] (0 for readers).
 };
 
 /// The domain id for `requested` (-1 → $TN_DDS_DOMAIN → 0); errors name the variable.
