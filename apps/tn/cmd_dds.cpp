@@ -3,10 +3,12 @@
 //                          [--wait-s S] [--dump FILE]
 //   tn dds recv-trajectory [--count N] [--timeout-s S] [--profile FILE] [--domain D] [--dump FILE]
 //   tn dds topics [--profile FILE]
+//   tn dds pong [--timeout-s S] [--qos event|sensor]  /  tn dds ping [--count N] [--size-kib K] [--interval-ms M]
 // The sender stamps each sample with its send time (tn::SystemClock); the receiver prints
 // receive time − stamp as the one-way latency. --dump writes canonical_dump() of every sample
 // (sent or received) so two runs can be compared field by field.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -46,6 +48,9 @@ int failed(const tn::Status& s) {
   return kExitFailed;
 }
 
+constexpr const char* kPingTopic = "tn/dds/ping";
+constexpr const char* kPongTopic = "tn/dds/pong";
+
 void usage(FILE* out) {
   std::fprintf(out,
                "usage: tn dds <subcommand> [options]\n"
@@ -56,9 +61,13 @@ void usage(FILE* out) {
                "      --count N (1) --timeout-s S (10) --dump FILE (canonical dump of what arrived)\n"
                "      exit 0 when N samples arrived, 1 on timeout\n"
                "  topics           list the topics, their types and the QoS of their profiles\n"
+               "  pong             echo %s back on %s (run in a second process for ping)\n"
+               "      --timeout-s S (60, exit after S s without a ping) --qos event|sensor (event)\n"
+               "  ping             measure round trips through a pong process\n"
+               "      --count N (200) --size-kib K (0: header only) --interval-ms M (5) --qos event|sensor (event)\n"
                "common: --profile FILE (XML profiles; default $TN_DDS_PROFILE or %s)\n"
                "        --domain D (DDS domain id; default $TN_DDS_DOMAIN or 0)\n",
-               std::string(tt::topics::kTrajectory).c_str(), tt::kDefaultProfileFile);
+               std::string(tt::topics::kTrajectory).c_str(), kPingTopic, kPongTopic, tt::kDefaultProfileFile);
 }
 
 /// A 7th-order rest-to-rest piece from a to b in T seconds: p(t) = a + (b − a)·s(t/T) with
@@ -278,6 +287,120 @@ int list_topics(const tn::cli::Args& args) {
   return kExitOk;
 }
 
+tn::Expected<tt::QosClass> parse_qos(const tn::cli::Args& args) {
+  const std::string q = args.get("qos", "event");
+  if (q == "event") return tt::QosClass::kEvent;
+  if (q == "sensor") return tt::QosClass::kSensor;
+  return tn::InvalidArgument("--qos = '", q, "' (must be event or sensor)");
+}
+
+// Echo server for `tn dds ping`: every sample on tn/dds/ping is written back on tn/dds/pong from
+// the receive callback (no queueing, so the round trip is transport time).
+int pong(const tn::cli::Args& args) {
+  Common common;
+  if (auto s = parse_common(args, common); !s.ok()) return bad_input(s);
+  auto timeout_s = args.number("timeout-s", 60.0);
+  auto qos = parse_qos(args);
+  if (!timeout_s.ok()) return bad_input(timeout_s.status());
+  if (!qos.ok()) return bad_input(qos.status());
+  auto shutdown = tt::ShutdownFlag::install();
+  if (!shutdown) return failed(shutdown.status());
+  auto participant = tt::Participant::create(common.participant);
+  if (!participant) return failed(participant.status());
+  auto pub = tt::Publisher<tn_msgs::PointCloud>::create(*participant, kPongTopic, *qos);
+  if (!pub) return failed(pub.status());
+  std::atomic<long> echoed{0};
+  tt::SubscriberOptions<tn_msgs::PointCloud> opts;
+  opts.qos = *qos;
+  opts.on_sample = [&](const tn_msgs::PointCloud& c, const tt::ReceiveInfo&) {
+    if (pub->publish(c).ok()) ++echoed;
+  };
+  auto sub = tt::Subscriber<tn_msgs::PointCloud>::create(*participant, kPingTopic, std::move(opts));
+  if (!sub) return failed(sub.status());
+  long last = -1;
+  tn::Stopwatch idle;
+  while (!(*shutdown)->wait_for(0.1)) {
+    if (echoed.load() != last) {
+      last = echoed.load();
+      idle.reset();
+    }
+    if (idle.elapsed_s() > *timeout_s) break;
+  }
+  std::printf("echoed %ld samples\n", echoed.load());
+  return kExitOk;
+}
+
+int ping(const tn::cli::Args& args) {
+  Common common;
+  if (auto s = parse_common(args, common); !s.ok()) return bad_input(s);
+  auto count = args.integer("count", 200);
+  auto size_kib = args.integer("size-kib", 0);
+  auto interval_ms = args.integer("interval-ms", 5);
+  auto qos = parse_qos(args);
+  for (const tn::Status* s : {&count.status(), &size_kib.status(), &interval_ms.status(), &qos.status()})
+    if (!s->ok()) return bad_input(*s);
+  if (*count < 1) return bad_input(tn::InvalidArgument("--count = ", *count, " must be >= 1"));
+  if (*size_kib < 0 || *size_kib > 64 * 1024)
+    return bad_input(tn::InvalidArgument("--size-kib = ", *size_kib, " must be in [0, 65536]"));
+  if (*interval_ms < 0) return bad_input(tn::InvalidArgument("--interval-ms = ", *interval_ms, " must be >= 0"));
+  auto shutdown = tt::ShutdownFlag::install();
+  if (!shutdown) return failed(shutdown.status());
+  auto participant = tt::Participant::create(common.participant);
+  if (!participant) return failed(participant.status());
+  auto pub = tt::Publisher<tn_msgs::PointCloud>::create(*participant, kPingTopic, *qos);
+  if (!pub) return failed(pub.status());
+  tn::SteadyClock steady;
+  std::mutex mu;
+  std::condition_variable cv;
+  tn::TimeNs echoed_stamp = -1, echoed_at = 0;
+  tt::SubscriberOptions<tn_msgs::PointCloud> opts;
+  opts.qos = *qos;
+  opts.on_sample = [&](const tn_msgs::PointCloud& c, const tt::ReceiveInfo&) {
+    const tn::TimeNs now = steady.now();
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      echoed_stamp = c.header().stamp_ns();
+      echoed_at = now;
+    }
+    cv.notify_one();
+  };
+  auto sub = tt::Subscriber<tn_msgs::PointCloud>::create(*participant, kPongTopic, std::move(opts));
+  if (!sub) return failed(sub.status());
+  if (!pub->wait_for_subscribers(1, 20.0) || !sub->wait_for_publishers(1, 20.0))
+    return failed(tn::Error(tn::ErrorCode::kTimeout, "no `tn dds pong` matched within 20 s (domain ",
+                            participant->domain_id(), ")"));
+
+  tn_msgs::PointCloud msg;
+  msg.header().frame_id("ping");
+  msg.point_stride(4);
+  msg.point_count(static_cast<std::uint32_t>(*size_kib) * 1024 / 16);
+  msg.data().assign(static_cast<std::size_t>(msg.point_count()) * 4, 0.5f);
+  const int warmup = 5;
+  std::vector<double> rtt_us;
+  int lost = 0;
+  for (int i = 0; i < warmup + *count && !(*shutdown)->requested(); ++i) {
+    if (i > 0 && *interval_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(*interval_ms));
+    const tn::TimeNs sent = steady.now();
+    msg.header().stamp_ns(sent);
+    if (auto s = pub->publish(msg); !s.ok()) return failed(s);
+    std::unique_lock<std::mutex> lock(mu);
+    if (!cv.wait_for(lock, std::chrono::seconds(2), [&] { return echoed_stamp == sent; })) {
+      ++lost;
+      continue;
+    }
+    if (i >= warmup) rtt_us.push_back(static_cast<double>(echoed_at - sent) * 1e-3);
+  }
+  if (rtt_us.empty()) return failed(tn::Error(tn::ErrorCode::kFailed, "no round trip completed (", lost, " lost)"));
+  std::sort(rtt_us.begin(), rtt_us.end());
+  auto pct = [&](double p) { return rtt_us[std::min(rtt_us.size() - 1, static_cast<std::size_t>(p * rtt_us.size()))]; };
+  std::printf(
+      "ping %s, payload %d KiB (%zu bytes of points), qos %s: round trip us min %.1f median %.1f p90 %.1f "
+      "p99 %.1f max %.1f (%zu samples, %d lost)\n",
+      participant->profile_file().c_str(), *size_kib, msg.data().size() * sizeof(float), tt::to_string(*qos),
+      rtt_us.front(), pct(0.5), pct(0.9), pct(0.99), rtt_us.back(), rtt_us.size(), lost);
+  return lost == 0 ? kExitOk : kExitFailed;
+}
+
 int run_dds(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
     usage(argc < 2 ? stderr : stdout);
@@ -289,6 +412,10 @@ int run_dds(int argc, char** argv) {
     flags.insert({"count", "interval-ms", "plan-id", "wait-s", "dump"});
   } else if (sub == "recv-trajectory") {
     flags.insert({"count", "timeout-s", "dump"});
+  } else if (sub == "pong") {
+    flags.insert({"timeout-s", "qos"});
+  } else if (sub == "ping") {
+    flags.insert({"count", "size-kib", "interval-ms", "qos"});
   } else if (sub != "topics") {
     std::fprintf(stderr, "tn dds: unknown subcommand '%s' (try `tn dds --help`)\n", sub.c_str());
     return kExitBadInput;
@@ -303,9 +430,11 @@ int run_dds(int argc, char** argv) {
     return bad_input(tn::InvalidArgument("unexpected argument '", args->positional().front(), "'"));
   if (sub == "send-trajectory") return send_trajectory(*args);
   if (sub == "recv-trajectory") return recv_trajectory(*args);
+  if (sub == "pong") return pong(*args);
+  if (sub == "ping") return ping(*args);
   return list_topics(*args);
 }
 
 }  // namespace
 
-TN_COMMAND(dds, "DDS: send/receive sample trajectories (two-process demo), list topics", run_dds);
+TN_COMMAND(dds, "DDS: send/receive sample trajectories (two-process demo), ping/pong latency, list topics", run_dds);

@@ -3,5 +3,5 @@
 # message converters. Profiles: config/dds/threadneedle.xml (+ threadneedle-shm.xml for tests).
 tn_add_library(transport
   SOURCES src/topics.cpp src/msgs.cpp src/participant.cpp src/pubsub.cpp src/shutdown.cpp
-          src/trajectory_msg.cpp
+          src/trajectory_msg.cpp src/validate.cpp
   PUBLIC_DEPS tn::core tn::trajectory tn::msgs fastrtps fastcdr)

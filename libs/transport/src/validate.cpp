@@ -1,0 +1,130 @@
+#include "tn/transport/validate.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace tn::transport {
+
+namespace {
+
+Status check_finite(std::string_view topic, const std::string& field, double v) {
+  if (!std::isfinite(v)) return InvalidArgument(topic, ": ", field, " = ", v, " (must be finite)");
+  return Status::Ok();
+}
+
+Status check_vec(std::string_view topic, const std::string& field, const tn_msgs::Vector3& v) {
+  TN_RETURN_IF_ERROR(check_finite(topic, field + ".x", v.x()));
+  TN_RETURN_IF_ERROR(check_finite(topic, field + ".y", v.y()));
+  return check_finite(topic, field + ".z", v.z());
+}
+
+Status check_quat(std::string_view topic, const std::string& field, const tn_msgs::Quaternion& q) {
+  TN_RETURN_IF_ERROR(check_finite(topic, field + ".w", q.w()));
+  TN_RETURN_IF_ERROR(check_finite(topic, field + ".x", q.x()));
+  TN_RETURN_IF_ERROR(check_finite(topic, field + ".y", q.y()));
+  TN_RETURN_IF_ERROR(check_finite(topic, field + ".z", q.z()));
+  const double n = std::sqrt(q.w() * q.w() + q.x() * q.x() + q.y() * q.y() + q.z() * q.z());
+  if (std::abs(n - 1.0) > kQuaternionNormTolerance)
+    return InvalidArgument(topic, ": ", field, " has norm ", n, " (must be a unit quaternion, tolerance ",
+                           kQuaternionNormTolerance, ")");
+  return Status::Ok();
+}
+
+Status check_frame(std::string_view topic, const tn_msgs::Header& h, std::string_view want) {
+  if (h.frame_id() != want)
+    return InvalidArgument(topic, ": header.frame_id = '", h.frame_id(), "' (must be '", want, "')");
+  return Status::Ok();
+}
+
+Status check_layer(std::string_view topic, const std::string& name, const tn_msgs::OccupancyLayer& l) {
+  if (!(std::isfinite(l.resolution()) && l.resolution() > 0))
+    return InvalidArgument(topic, ": ", name, ".resolution = ", l.resolution(), " (must be finite and > 0 m)");
+  TN_RETURN_IF_ERROR(check_vec(topic, name + ".origin", l.origin()));
+  if (l.size_x() == 0 || l.size_y() == 0 || l.size_z() == 0)
+    return InvalidArgument(topic, ": ", name, " has dims ", l.size_x(), "x", l.size_y(), "x", l.size_z(),
+                           " (every dim must be > 0)");
+  const std::uint64_t cells = static_cast<std::uint64_t>(l.size_x()) * l.size_y() * l.size_z();
+  if (cells > kMaxMapCells)
+    return InvalidArgument(topic, ": ", name, " has ", cells, " cells (at most ", kMaxMapCells, ")");
+  const std::uint64_t words = (cells + 63) / 64;
+  if (l.occupied().size() != words)
+    return InvalidArgument(topic, ": ", name, ".occupied has ", l.occupied().size(), " words (dims ", l.size_x(), "x",
+                           l.size_y(), "x", l.size_z(), " need ", words, ")");
+  if (l.known().size() != words)
+    return InvalidArgument(topic, ": ", name, ".known has ", l.known().size(), " words (dims ", l.size_x(), "x",
+                           l.size_y(), "x", l.size_z(), " need ", words, ")");
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status validate(const tn_msgs::Odometry& msg, std::string_view topic) {
+  if (msg.header().frame_id().empty()) return InvalidArgument(topic, ": header.frame_id is empty");
+  if (msg.child_frame_id().empty()) return InvalidArgument(topic, ": child_frame_id is empty");
+  TN_RETURN_IF_ERROR(check_vec(topic, "position", msg.position()));
+  TN_RETURN_IF_ERROR(check_quat(topic, "orientation", msg.orientation()));
+  TN_RETURN_IF_ERROR(check_vec(topic, "linear_velocity", msg.linear_velocity()));
+  TN_RETURN_IF_ERROR(check_vec(topic, "angular_velocity", msg.angular_velocity()));
+  for (std::size_t i = 0; i < msg.pose_covariance().size(); ++i)
+    TN_RETURN_IF_ERROR(check_finite(topic, str("pose_covariance[", i, "]"), msg.pose_covariance()[i]));
+  for (std::size_t i = 0; i < msg.twist_covariance().size(); ++i)
+    TN_RETURN_IF_ERROR(check_finite(topic, str("twist_covariance[", i, "]"), msg.twist_covariance()[i]));
+  return Status::Ok();
+}
+
+Status validate(const tn_msgs::Imu& msg, std::string_view topic) {
+  TN_RETURN_IF_ERROR(check_vec(topic, "angular_velocity", msg.angular_velocity()));
+  TN_RETURN_IF_ERROR(check_vec(topic, "linear_acceleration", msg.linear_acceleration()));
+  if (msg.has_orientation()) TN_RETURN_IF_ERROR(check_quat(topic, "orientation", msg.orientation()));
+  return Status::Ok();
+}
+
+Status validate(const tn_msgs::PointCloud& msg, std::string_view topic) {
+  if (msg.header().frame_id().empty()) return InvalidArgument(topic, ": header.frame_id is empty");
+  if (msg.point_stride() < 3)
+    return InvalidArgument(topic, ": point_stride = ", msg.point_stride(), " (must be >= 3: x y z [intensity ...])");
+  const std::uint64_t want = static_cast<std::uint64_t>(msg.point_count()) * msg.point_stride();
+  if (msg.data().size() != want)
+    return InvalidArgument(topic, ": data has ", msg.data().size(), " floats (point_count ", msg.point_count(),
+                           " x point_stride ", msg.point_stride(), " = ", want, ")");
+  return Status::Ok();
+}
+
+Status validate(const tn_msgs::OccupancyMap& msg, std::string_view topic) {
+  TN_RETURN_IF_ERROR(check_frame(topic, msg.header(), "world"));
+  TN_RETURN_IF_ERROR(check_vec(topic, "window_center", msg.window_center()));
+  TN_RETURN_IF_ERROR(check_layer(topic, "high_res", msg.high_res()));
+  return check_layer(topic, "low_res", msg.low_res());
+}
+
+Status validate(const tn_msgs::Mission& msg, std::string_view topic) {
+  TN_RETURN_IF_ERROR(check_frame(topic, msg.header(), "world"));
+  if (msg.waypoints().empty()) return InvalidArgument(topic, ": waypoints is empty (a mission needs a goal)");
+  for (std::size_t i = 0; i < msg.waypoints().size(); ++i)
+    TN_RETURN_IF_ERROR(check_vec(topic, str("waypoints[", i, "]"), msg.waypoints()[i]));
+  if (msg.has_speed_limit() && !(std::isfinite(msg.speed_limit_mps()) && msg.speed_limit_mps() > 0))
+    return InvalidArgument(topic, ": speed_limit_mps = ", msg.speed_limit_mps(), " (must be finite and > 0 m/s)");
+  return Status::Ok();
+}
+
+Status validate(const tn_msgs::ControlCommand& msg, std::string_view topic) {
+  if (!(std::isfinite(msg.thrust_mps2()) && msg.thrust_mps2() >= 0))
+    return InvalidArgument(topic, ": thrust_mps2 = ", msg.thrust_mps2(), " (must be finite and >= 0 m/s^2)");
+  TN_RETURN_IF_ERROR(check_vec(topic, "body_rates", msg.body_rates()));
+  switch (msg.mode()) {
+    case tn_msgs::CONTROL_MODE_DISARMED:
+    case tn_msgs::CONTROL_MODE_IDLE:
+    case tn_msgs::CONTROL_MODE_RATES:
+    case tn_msgs::CONTROL_MODE_EMERGENCY:
+      return Status::Ok();
+  }
+  return InvalidArgument(topic, ": mode = ", static_cast<std::uint32_t>(msg.mode()), " (unknown ControlMode)");
+}
+
+Status validate(const tn_msgs::SimClock& msg, std::string_view topic) {
+  if (!(std::isfinite(msg.rate_factor()) && msg.rate_factor() >= 0))
+    return InvalidArgument(topic, ": rate_factor = ", msg.rate_factor(), " (must be finite and >= 0)");
+  return Status::Ok();
+}
+
+}  // namespace tn::transport
