@@ -3,7 +3,8 @@
 method: mr                # mr | han | r3
 segment_pad: 0.5          # [m] padding of colliding runs into LRM-free space
 line_seed_range: 0.0      # [m] d_c of the line seed; 0 -> 2 r
-min_line_seed: 0.3        # [m] shortest line seed
+min_line_seed: 0.6        # [m] shortest line seed
+corridor_margin: 0.01     # [m] corridor planes keep verify.safety_margin + this from every obstacle point
 nominal_speed: 0.0        # [m/s] initial-guess speed; 0 -> v_max / 2
 max_leg: 3.0              # [m] longest straight leg of an R3 corridor chain
 timeout: 60.0             # [s] safety net for one plan
@@ -22,3 +23,7 @@ search:
   wall_cap: 1.0           # [s] safety net only
 verify:
   safety_margin: 0.04     # [m] >= covering radius of the obstacle cloud (5 cm sampling -> 3.75 cm)
+optim_se3:
+  default_pieces_per_corridor: 1
+optim_r3:
+  default_pieces_per_corridor: 2

@@ -132,11 +132,22 @@ int run_plan(int argc, char** argv) {
     if (!result.ok) std::printf("  reason: %s\n", result.reason.c_str());
   }
   if (args->has("plot")) {
+    std::string plotted = *out_path;
+    if (!result.ok && !result.rejected.empty()) {
+      // Show what the verifier rejected (never as the plan: a separate, clearly named file).
+      tn::traj::PlanRecord dbg = rec;
+      dbg.ok = true;
+      dbg.reason = "";
+      dbg.traj = result.rejected;
+      plotted = *out_path + ".rejected.json";
+      if (tn::traj::write_plan_json(plotted, dbg).ok())
+        std::fprintf(stderr, "tn plan: the rejected trajectory is in %s (for diagnosis only)\n", plotted.c_str());
+    }
     const std::string script = tn::find_repo_file("scripts/plot_traj.py");
     if (script.empty()) {
       std::fprintf(stderr, "tn plan: scripts/plot_traj.py not found; no plot written\n");
     } else {
-      const std::string cmd = "python3 '" + script + "' '" + *out_path + "' --map '" + *map_path + "' --out '" +
+      const std::string cmd = "/usr/bin/python3 '" + script + "' '" + plotted + "' --map '" + *map_path + "' --out '" +
                               args->get("plot") + "'";
       if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "tn plan: plotting failed (%s)\n", cmd.c_str());
     }

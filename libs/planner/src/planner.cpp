@@ -77,10 +77,16 @@ struct Context {
   const PlannerOptions& opts;
   PlanResult& result;
   double body_clearance = 0;  // r + verifier margin: a sphere this big must be free for R3
+  double point_margin = 0;    // verifier margin + corridor margin
+  double end_clearance = 0;   // r + point_margin + the optimisers' soft margin + 2 cm
 
   /// True if a sphere of radius r + margin at p touches no obstacle point (and p is in bounds).
   bool sphere_free(const Vector3d& p) const {
     return maps.bounds.contains(p) && !maps.points.any_within(p, body_clearance);
+  }
+  /// A joint between an SE(3) block and an R3 chunk: clear of every point by r + all margins.
+  bool end_free(const Vector3d& p) const {
+    return maps.bounds.contains(p) && !maps.points.any_within(p, end_clearance);
   }
   bool leg_free(const Vector3d& a, const Vector3d& b) const {
     const double step = 0.5 * maps.hrm.resolution();
@@ -134,21 +140,29 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
     // C-space of the sphere: every obstacle point is a ball of radius r + margin.
     StageTimer t(ctx.result.timing_s, "corridor");
     corridor::CorridorOptions co = ctx.opts.corridor;
-    co.point_margin_m = ctx.body_clearance;
+    co.point_margin_m = ctx.vehicle.radius_m + ctx.point_margin;
     for (std::size_t i = 0; i + 1 < legs.size(); ++i) {
       auto c = corridor::line_corridor(legs[i], legs[i + 1], ctx.maps.points, co);
       if (!c) return c.status().with_context("R3 corridor");
       prob.corridors.push_back(to_h(c->poly));
     }
   }
-  if (legs.size() > 2) {
-    prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(legs.size() - 2));
-    for (std::size_t i = 1; i + 1 < legs.size(); ++i) prob.initial_waypoints.col(static_cast<Eigen::Index>(i - 1)) = legs[i];
+  // Initial waypoints: the legs' vertices, and evenly spaced points inside legs split into pieces.
+  const int k = std::max(1, ctx.opts.optim_r3.default_pieces_per_corridor);
+  const std::size_t nlegs = legs.size() - 1;
+  prob.pieces_per_corridor.assign(nlegs, k);
+  prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(nlegs * k - 1));
+  Eigen::Index col = 0;
+  for (std::size_t i = 0; i < nlegs; ++i) {
+    for (int j = 1; j <= k; ++j) {
+      if (i + 1 == nlegs && j == k) break;
+      prob.initial_waypoints.col(col++) = legs[i] + (legs[i + 1] - legs[i]) * (static_cast<double>(j) / k);
+    }
   }
   StageTimer t(ctx.result.timing_s, "r3");
   optim::OptimResult r = optim::optimize(prob, ctx.opts.optim_r3);
   if (!r.status.ok()) return r.status.with_context("R3 optimisation");
-  if (!r.summary.converged) return Error(ErrorCode::kFailed, "R3 optimisation did not converge: ", r.summary.brief());
+  if (!r.summary.feasible) return Error(ErrorCode::kFailed, "R3 optimisation infeasible: ", r.summary.brief());
   return r.traj;
 }
 
@@ -160,11 +174,18 @@ struct Se3Block {
 
 /// Point-seed corridors along path[from..to] so that consecutive ones overlap: each next seed is
 /// the farthest waypoint still inside the current polytope.
+corridor::CorridorOptions se3_corridor_options(const Context& ctx) {
+  corridor::CorridorOptions co = ctx.opts.corridor;
+  co.point_margin_m = ctx.point_margin;
+  return co;
+}
+
 Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int to,
                    std::vector<corridor::Polytope>& out) {
   int i = from;
+  const corridor::CorridorOptions co = se3_corridor_options(ctx);
   while (true) {
-    auto c = corridor::point_corridor(q[i], ctx.maps.points, ctx.opts.corridor);
+    auto c = corridor::point_corridor(q[i], ctx.maps.points, co);
     if (!c) return c.status().with_context("SE(3) point corridor");
     out.push_back(c->poly);
     if (i >= to) break;
@@ -222,12 +243,12 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
       }
     }
   }
-  // Ends: the nearest waypoints outside the narrow part where the sphere is free.
+  // Ends: the nearest waypoints outside the narrow part where the sphere clears every point by the
+  // corridor margins (so both the SE(3) corridors and the adjoining R3 corridors hold them).
   int qb = nb, qe = ne;
-  while (qb > 0 && !ctx.sphere_free(q[qb])) --qb;
-  while (qe < n - 1 && !ctx.sphere_free(q[qe])) ++qe;
-  // Keep a little run-up so the corridors before and after the gap have room.
-  if (!ctx.sphere_free(q[qb]) || !ctx.sphere_free(q[qe]))
+  while (qb > 0 && !ctx.end_free(q[qb])) --qb;
+  while (qe < n - 1 && !ctx.end_free(q[qe])) ++qe;
+  if (!ctx.end_free(q[qb]) || !ctx.end_free(q[qe]))
     return Error(ErrorCode::kFailed, "no sphere-free waypoint on the HRS path around the narrow place");
 
   std::vector<corridor::Polytope> polys;
@@ -246,9 +267,10 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
         };
         const int ia = nearest_index(s.a(), cursor, qe);
         const int ib = nearest_index(s.b(), ia, qe);
-        auto p1 = corridor::point_corridor(s.a(), ctx.maps.points, ctx.opts.corridor);
-        auto p2 = corridor::line_corridor(s.a(), s.b(), ctx.maps.points, ctx.opts.corridor);
-        auto p3 = corridor::point_corridor(s.b(), ctx.maps.points, ctx.opts.corridor);
+        const corridor::CorridorOptions co = se3_corridor_options(ctx);
+        auto p1 = corridor::point_corridor(s.a(), ctx.maps.points, co);
+        auto p2 = corridor::line_corridor(s.a(), s.b(), ctx.maps.points, co);
+        auto p3 = corridor::point_corridor(s.b(), ctx.maps.points, co);
         if (!p1 || !p2 || !p3) return Error(ErrorCode::kFailed, "line-seed corridors failed");
         // Lead-in from the block start (or the previous seed) to P1.
         if (!p1->poly.contains(q[cursor], -0.02)) {
@@ -271,6 +293,19 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
     }
   }
 
+  if (log::level() <= log::Level::kDebug) {
+    for (const auto& s : seeds)
+      log::debug("line seed: a (", s.a().transpose(), ") b (", s.b().transpose(), ") |N| = ", s.count, " idx ",
+                 s.first, "..", s.last);
+    log::debug("SE(3) block q[", qb, "] = (", q[qb].transpose(), ") .. q[", qe, "] = (", q[qe].transpose(), "), ",
+               polys.size(), " corridors");
+    for (std::size_t i = 0; i < polys.size(); ++i) {
+      const auto ball = corridor::chebyshev_center(polys[i]);
+      log::debug("  P", i, ": ", polys[i].num_planes(), " planes, inscribed r = ", ball.radius, " at (",
+                 ball.center.transpose(), ")",
+                 i + 1 < polys.size() ? str(", overlap r = ", corridor::overlap_ball_radius(polys[i], polys[i + 1])) : "");
+    }
+  }
   optim::OptimProblem prob;
   prob.set_vehicle(ctx.vehicle);
   prob.kind = traj::PieceKind::kSE3;
@@ -290,8 +325,9 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
     StageTimer t(ctx.result.timing_s, "se3");
     optim::OptimResult res = optim::optimize(prob, ctx.opts.optim_se3);
     if (!res.status.ok()) return res.status.with_context("SE(3) optimisation");
-    if (!res.summary.converged)
-      return Error(ErrorCode::kFailed, "SE(3) optimisation did not converge: ", res.summary.brief());
+    // Accepted when the optimiser's dense check finds it feasible; the verifier has the last word.
+    if (!res.summary.feasible)
+      return Error(ErrorCode::kFailed, "SE(3) optimisation infeasible: ", res.summary.brief());
     block.traj = res.traj;
   }
   {
@@ -320,12 +356,13 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   Stopwatch total;
   PlanResult result;
   for (const char* k : {"lqmt", "search", "corridor", "se3", "r3", "verify"}) result.timing_s[k] = 0.0;
-  // The optimiser's faces keep the verifier's margin (plus a little) between body and obstacles.
-  PlannerOptions opts = options_;
-  const double face_margin = options_.verify.safety_margin_m + options_.corridor_margin_m;
-  opts.optim_se3.corridor_margin_m = std::max(opts.optim_se3.corridor_margin_m, face_margin);
-  Context ctx{maps, vehicle_, opts, result};
+  Context ctx{maps, vehicle_, options_, result};
+  // Corridor planes are pushed back from every obstacle point by the verifier's margin plus the
+  // corridor margin (SE(3): the ellipsoid must stay inside), and by r more for R3 (the sphere).
+  ctx.point_margin = options_.verify.safety_margin_m + options_.corridor_margin_m;
   ctx.body_clearance = vehicle_.radius_m + options_.verify.safety_margin_m;
+  ctx.end_clearance = vehicle_.radius_m + ctx.point_margin +
+                      std::max(options_.optim_se3.corridor_margin_m, options_.optim_r3.corridor_margin_m) + 0.02;
   auto fail = [&](const std::string& why) {
     result.ok = false;
     result.reason = why;
@@ -365,8 +402,20 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     if (!seg.from_start) chunks.back().push_back(seg.s);
     Expected<search::MrDecision> dec = Status(ErrorCode::kInternal, "not searched");
     {
+      // A search that exhausts its window may only lack room for the detour: grow the window
+      // (×3 per retry) until a search finishes, a budget runs out, or the window is the whole map.
       StageTimer t(result.timing_s, "search");
-      dec = impl_->mr.search(maps.hrm, maps.lrm, seg.s, seg.e);
+      search::SearchOptions so = options_.search;
+      const double map_extent = maps.bounds.size().maxCoeff();
+      for (int attempt = 0;; ++attempt) {
+        if (Status st = impl_->mr.set_options(so); !st.ok()) return fail("search options: " + st.message());
+        dec = impl_->mr.search(maps.hrm, maps.lrm, seg.s, seg.e);
+        if (!dec || dec->winner != search::Winner::kNone) break;
+        const bool window_bound = dec->lrs.reason == search::FailReason::kExhausted ||
+                                  dec->hrs.reason == search::FailReason::kExhausted;
+        if (!window_bound || so.window_margin_m >= map_extent || attempt >= 3) break;
+        so.window_margin_m = std::min(3.0 * so.window_margin_m, map_extent);
+      }
     }
     if (!dec) return fail(str("segment ", si, ": ", dec.status().message()));
     if (dec->winner == search::Winner::kNone) {
@@ -427,7 +476,11 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   {
     StageTimer t(result.timing_s, "verify");
     const verify::VerifyReport rep = verify::verify(out, maps.points, vehicle_, options_.verify);
-    if (!rep.ok) return fail("verifier rejected the trajectory: " + rep.summary());
+    if (!rep.ok) {
+      fail("verifier rejected the trajectory: " + rep.summary());
+      result.rejected = std::move(out);
+      return result;
+    }
   }
   result.ok = true;
   result.traj = std::move(out);

@@ -53,7 +53,7 @@ struct PlannerOptions {
   double segment_pad_m = 0.5;       ///< Padding of colliding runs into LRM-free space [m], [0, 5].
   double line_seed_range_m = 0.0;   ///< d_c of the line seed [m]; 0 → 2r. [0, 5].
   double min_line_seed_m = 0.3;     ///< Shortest line seed [m], [0, 2].
-  double corridor_margin_m = 0.0;   ///< Extra clearance added to the verifier margin in corridors [m], [0, 0.2].
+  double corridor_margin_m = 0.01;  ///< Corridor planes keep verifier margin + this from every point [m], [0, 0.2].
   double nominal_speed_mps = 0.0;   ///< Initial-guess speed [m/s]; 0 → v_max / 2. [0, 30].
   double max_leg_m = 3.0;           ///< Longest straight leg of an R3 corridor chain [m], (0, 20].
   double timeout_s = 60.0;          ///< Whole-plan safety-net time limit [s], (0, 3600].
@@ -77,6 +77,7 @@ struct PlanResult {
   bool ok = false;
   std::string reason;                  ///< Why it failed ("" when ok).
   traj::Trajectory traj;               ///< Verified trajectory (empty unless ok).
+  traj::Trajectory rejected;           ///< When the final verification failed: what was rejected (diagnostics only).
   double planning_time_s = 0.0;        ///< Wall time of plan() on maps already built.
   std::map<std::string, double> timing_s;  ///< lqmt, search, corridor, se3, r3, verify [s].
   std::vector<SegmentReport> segments;
