@@ -3,12 +3,39 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 namespace tn::transport::testing {
 
-int test_domain(int offset) { return 100 + static_cast<int>((static_cast<long>(::getpid()) + offset) % 120); }
+namespace {
+/// True if /dev/shm holds Fast DDS port files of `domain` (ports 7400 + 250·domain + [0, 250)),
+/// i.e. some process (another test run) is using that domain right now.
+bool domain_in_use(int domain) {
+  const int base = 7400 + 250 * domain;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    const std::string n = e.path().filename().string();
+    const auto pos = n.find("fastrtps_port");
+    if (pos == std::string::npos) continue;
+    const int port = std::atoi(n.c_str() + pos + 13);
+    if (port >= base && port < base + 250) return true;
+  }
+  return false;
+}
+}  // namespace
+
+int test_domain(int offset) {
+  // Start from the pid so parallel test processes spread out, then skip domains in use.
+  constexpr int kFirst = 100, kCount = 130;  // 100..229 (UDP port mapping ends at 232)
+  const int start = static_cast<int>((static_cast<long>(::getpid()) * 7 + offset) % kCount);
+  for (int i = 0; i < kCount; ++i) {
+    const int d = kFirst + (start + i) % kCount;
+    if (!domain_in_use(d)) return d;
+  }
+  return kFirst + start;
+}
 
 std::string repo_path(const std::string& relative) { return std::string(TN_SOURCE_DIR) + "/" + relative; }
 

@@ -8,7 +8,8 @@
 
 namespace tn::transport::testing {
 
-/// A DDS domain id for this test process: 100 + pid % 120 (+ offset, wrapped into [100, 220)).
+/// A DDS domain id in [100, 230) for this test process, derived from its pid and `offset`, skipping
+/// domains whose shared-memory port files show another process using them.
 int test_domain(int offset = 0);
 /// Absolute path of a repo file ("config/dds/threadneedle-shm.xml").
 std::string repo_path(const std::string& relative);
