@@ -1,11 +1,26 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <random>
 
 #include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/poly.hpp"
 #include "tn/verify/verify.hpp"
+
+// Counts heap allocations made by this test binary (Drake's limit_malloc idea, in miniature).
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::verify {
 namespace {
@@ -204,6 +219,29 @@ TEST(Verify, TiltedBodyPassesASlotTheSphereWouldHit) {
     tight.push_back(c - 0.10 * n + u * l);
   }
   EXPECT_FALSE(verify(Trajectory({rolled}), map::PointIndex(tight), kVehicle).ok);
+}
+
+TEST(Verify, DoesNotAllocateOnceWarm) {
+  // The SE3 slot case exercises the radius query buffer; an accepted trajectory builds no message.
+  const Piece rolled = rolled_pass(PieceKind::kSE3);
+  const Eigen::Vector3d c = rolled.position(kTs);
+  const Eigen::Vector3d n = Eigen::Vector3d(0, 1, 1).normalized(), l = Eigen::Vector3d(0, 1, -1).normalized();
+  map::PointCloud cloud;
+  for (double u = -0.5; u <= 0.5; u += 0.01) {
+    cloud.push_back(c + 0.19 * n + u * l);
+    cloud.push_back(c - 0.19 * n + u * l);
+  }
+  const map::PointIndex index(cloud);
+  const Trajectory t({rolled});
+  ASSERT_TRUE(verify(t, index, kVehicle).ok);  // warm-up
+  const long before = g_allocations.load();
+  const VerifyReport rep = verify(t, index, kVehicle);
+  const long after = g_allocations.load();
+  EXPECT_TRUE(rep.ok);
+  EXPECT_EQ(after - before, 0);
+  auto* probe = new std::vector<int>(8);  // the counter itself works
+  delete probe;
+  EXPECT_GE(g_allocations.load() - after, 2);
 }
 
 TEST(Verify, MalformedTrajectories) {
