@@ -181,5 +181,25 @@ TEST(PubSub, EntitiesOutliveTheParticipantHandle) {
   pub.reset();  // deletes the writer, then the participant
 }
 
+TEST(PubSub, MoveAssignedSubscriberKeepsReceiving) {
+  Participant participant = make_participant(7);
+  auto a = Subscriber<tn_msgs::Heartbeat>::create(participant, topics::kHeartbeat);
+  auto b = Subscriber<tn_msgs::Heartbeat>::create(participant, topics::kHeartbeat);
+  auto pub = Publisher<tn_msgs::Heartbeat>::create(participant, topics::kHeartbeat);
+  ASSERT_TRUE(a.ok() && b.ok() && pub.ok());
+  *a = std::move(*b);  // a's old reader is deleted first, then it takes over b's
+  ASSERT_TRUE(pub->wait_for_subscribers(1, kWaitS));
+  tn_msgs::Heartbeat hb;
+  hb.node_name("tn-test");
+  hb.seq(7);
+  hb.state(tn_msgs::NODE_STATE_RUNNING);
+  ASSERT_TRUE(pub->publish(hb).ok());
+  ASSERT_TRUE(a->wait(kWaitS));
+  auto got = a->take_latest();
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->seq(), 7u);
+  EXPECT_EQ(got->node_name(), "tn-test");
+}
+
 }  // namespace
 }  // namespace tn::transport

@@ -251,6 +251,21 @@ class Subscriber {
 
   Subscriber(std::unique_ptr<State> state, std::unique_ptr<detail::ReaderCore> core)
       : state_(std::move(state)), core_(std::move(core)) {}
+
+ public:
+  Subscriber(Subscriber&&) noexcept = default;
+  /// Stops this subscriber's callbacks before its state goes (member-wise assignment would not).
+  Subscriber& operator=(Subscriber&& other) noexcept {
+    if (this != &other) {
+      core_.reset();
+      state_ = std::move(other.state_);
+      core_ = std::move(other.core_);
+    }
+    return *this;
+  }
+  ~Subscriber() { core_.reset(); }
+
+ private:
   // Order matters: core_ is destroyed first (stopping callbacks) while state_ is still alive.
   std::unique_ptr<State> state_;
   std::unique_ptr<detail::ReaderCore> core_;
