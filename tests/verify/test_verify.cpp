@@ -11,6 +11,8 @@
 #include "tn/verify/verify.hpp"
 
 // Counts heap allocations made by this test binary (Drake's limit_malloc idea, in miniature).
+// GCC flags free() on memory from operator new even though our operator new is malloc-based.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
@@ -239,9 +241,9 @@ TEST(Verify, DoesNotAllocateOnceWarm) {
   const long after = g_allocations.load();
   EXPECT_TRUE(rep.ok);
   EXPECT_EQ(after - before, 0);
-  auto* probe = new std::vector<int>(8);  // the counter itself works
-  delete probe;
-  EXPECT_GE(g_allocations.load() - after, 2);
+  void* probe = ::operator new(64);  // the counter itself works (explicit calls are not elided)
+  ::operator delete(probe);
+  EXPECT_EQ(g_allocations.load() - after, 1);
 }
 
 TEST(Verify, MalformedTrajectories) {
