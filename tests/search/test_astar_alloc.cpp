@@ -13,6 +13,9 @@ std::atomic<long> g_allocs{0};
 std::atomic<bool> g_counting{false};
 }  // namespace
 
+// The replacements pair malloc with free; GCC's heuristic cannot see that once new is inlined.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;

@@ -15,6 +15,10 @@
 // Modes (SearchOptions::mode):
 //   * kParallel: two threads (a persistent worker pair, or two std::threads per call). "First" is
 //     wall time; each search checks its stop flag every `batch_expansions` expansions.
+//     Default: a persistent pair of workers (started on first use, joined by the destructor),
+//     woken by a condition variable. Measured with bench_search (BM_MrSearch_Trivial, a one-
+//     expansion query, 2-core box under load ~9): persistent 9 µs per call wall time, two
+//     std::threads per call 64 µs, interleaved 3.4 µs.
 //   * kInterleaved: one thread, deterministic. Virtual time of a search = its expansions × weight
 //     (LRS weight 1, HRS weight `hrs_expansion_weight`). Time advances in slices of
 //     `batch_expansions`; in slice k each running search expands until its virtual time reaches
