@@ -13,7 +13,7 @@ namespace {
 
 const std::string kTn = std::string(TN_BINARY_DIR) + "/bin/tn";
 
-struct Run {
+struct CliRun {
   int code = -1;
   std::string out, err;
 };
@@ -25,11 +25,11 @@ std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-Run run(const std::string& args) {
+CliRun run_tn(const std::string& args) {
   const std::string dir = ::testing::TempDir();
   const std::string o = dir + "cli_out.txt", e = dir + "cli_err.txt";
   const int st = std::system((kTn + " " + args + " >" + o + " 2>" + e).c_str());
-  Run r;
+  CliRun r;
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   r.out = slurp(o);
   r.err = slurp(e);
@@ -51,7 +51,7 @@ class PlanCli : public ::testing::Test {
   static std::string dir_;
 
   void expect_bad_input(const std::string& args, const std::string& needle) {
-    const Run r = run(args);
+    const CliRun r = run_tn(args);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
     // Exactly one line.
@@ -61,7 +61,7 @@ class PlanCli : public ::testing::Test {
 std::string PlanCli::dir_;
 
 TEST_F(PlanCli, PlansAndWritesJson) {
-  const Run r = run("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 7,0,1.5 --out " + dir_ + "t.json");
+  const CliRun r = run_tn("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 7,0,1.5 --out " + dir_ + "t.json");
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const std::string json = slurp(dir_ + "t.json");
   EXPECT_NE(json.find("\"format\": \"threadneedle.trajectory/1\""), std::string::npos);
