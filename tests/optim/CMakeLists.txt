@@ -8,3 +8,10 @@ tn_add_gtest(test_optim_alloc
   DEPS tn::optim
   LABELS unit)
 tn_add_bench(bench_optim SOURCES bench_optim.cpp DEPS tn::optim)
+# The end-to-end check with the independent verifier, once libs/verify exists.
+if(TARGET tn::verify)
+  tn_add_gtest(test_optim_verify
+    SOURCES test_verify_slot.cpp
+    DEPS tn::optim tn::verify tn::map
+    LABELS unit)
+endif()

@@ -120,8 +120,43 @@ TEST(Flatness, YawRateIsTheTangentRate) {
 }
 
 #ifdef TN_HAVE_TRAJ_FLATNESS
-// When libs/trajectory's forward flatness map exists, our (differentiable) map must agree with it.
-TEST(Flatness, AgreesWithTrajectoryLibrary) { GTEST_SKIP() << "comparison written once the API is known"; }
+// libs/trajectory's forward map (Mellinger's x_c construction) and ours (Hopf fibration) must agree on
+// everything that does not depend on how yaw is parametrised: thrust, the thrust axis z_b = R e3, the
+// tilt rate ‖ż_b‖ = √(ω_x² + ω_y²) (any FLU convention), and, at zero tilt, the whole attitude and ω.
+// They legitimately differ in R's heading and in ω_z once the body is tilted (different charts of
+// SO(3) over the same z_b): the optimiser only uses the convention-free ‖ż_b‖ and an ω_z bound.
+TEST(Flatness, AgreesWithTrajectoryLibrary) {
+  std::mt19937 rng(21);
+  FlatnessMap fm;
+  for (int it = 0; it < 200; ++it) {
+    traj::FlatState s;
+    s.v = rnd(rng, 4.0);
+    s.a = rnd(rng, 8.0);
+    s.j = rnd(rng, 30.0);
+    s.yaw = rnd(rng, 3.0).x();
+    s.yaw_rate = rnd(rng, 2.0).x();
+    const traj::FlatAttitude ref = traj::flat_to_attitude(s);
+    FlatOutput o;
+    fm.forward(s.a, s.j, s.yaw, s.yaw_rate, o);
+    EXPECT_NEAR(o.thrust, ref.thrust, 1e-9);
+    EXPECT_LT((o.z_b - ref.R.col(2)).norm(), 1e-9);
+    EXPECT_LT((o.q.toRotationMatrix().col(2) - ref.R.col(2)).norm(), 1e-9);
+    EXPECT_NEAR(o.omega.head<2>().norm(), ref.body_rate.head<2>().norm(), 1e-9 * (1 + o.omega.norm()));
+  }
+  // Level attitude (a = 0 horizontal-free), any yaw: identical R and ω.
+  for (int it = 0; it < 20; ++it) {
+    traj::FlatState s;
+    s.a = Eigen::Vector3d(0, 0, rnd(rng, 3.0).z());
+    s.j = rnd(rng, 10.0);
+    s.yaw = rnd(rng, 3.0).x();
+    s.yaw_rate = rnd(rng, 2.0).x();
+    const traj::FlatAttitude ref = traj::flat_to_attitude(s);
+    FlatOutput o;
+    fm.forward(s.a, s.j, s.yaw, s.yaw_rate, o);
+    EXPECT_LT((o.q.toRotationMatrix() - ref.R).norm(), 1e-9);
+    EXPECT_LT((o.omega - ref.body_rate).norm(), 1e-9 * (1 + o.omega.norm()));
+  }
+}
 #endif
 
 }  // namespace

@@ -11,6 +11,13 @@
 // Singular only for γ = −1 (thrust pointing straight down); 1 + γ is clamped at 1e-9.
 // Drag is neglected (planning model). `backward` is the exact adjoint of `forward`.
 //
+// Convention note: libs/trajectory's forward map (tn/trajectory/flatness.hpp, used by the controller
+// and the verifier) builds R with Mellinger's x_c = (cos ψ, sin ψ, 0) chart instead. Both give the same
+// thrust, z_b = R e3 and tilt rate √(ω₁² + ω₂²) = ‖ż_b‖ (tested); the heading of R and ω₃ differ once
+// the body is tilted (two charts of SO(3) over the same z_b), by O(tilt²) for ω₃ at small tilt.
+// The optimiser's penalties use only z_b, the thrust and ‖ż_b‖² + ω₃², so the difference only
+// affects the yaw-rate part of the body-rate bound.
+//
 // Yaw follows the velocity tangent in this project: ψ = atan2(v_y, v_x) and
 //   ψ̇ = (v_x a_y − v_y a_x) / (v_x² + v_y² + ε²)          (regularised: finite and smooth at v_xy = 0).
 // ‖ω‖ does not depend on ψ itself (rotating about z_b), only on ψ̇: `body_rate_sq` uses that to give a

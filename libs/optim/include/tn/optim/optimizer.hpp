@@ -19,6 +19,15 @@
 // integrated with trapezoidal weights on `samples_per_piece` intervals. All gradients are analytic
 // (flatness.hpp for thrust, z_b and ω), pulled back through MINCO in O(M).
 //
+// Infeasible results: when the dense check (against the true faces b and limits) fails, the weights
+// of the violated constraint families are raised (×penalty_escalation_factor) and L-BFGS is
+// warm-started, up to max_penalty_escalations times; a still-infeasible result is reported with
+// converged = false, feasible = false and the worst violation (e.g. an R3 sphere wider than the gap).
+// Initial guess: waypoints at overlap vertex centroids (linearly interpolated inside a corridor),
+// durations from distance / (initial_speed_fraction·v_max), rescaled by the common factor that
+// balances time and snap energy. Tight gaps: give the gap corridor two pieces
+// (pieces_per_corridor = {1, 2, 1}): one piece must hold the whole roll-in/roll-out otherwise.
+//
 // Allocation: `TrajectoryOptimizer::setup` allocates; `cost()` (one cost+gradient evaluation) does
 // not. `optimize()` is the one-shot convenience wrapper.
 
