@@ -7,6 +7,7 @@ min_line_seed: 0.6        # [m] shortest line seed
 corridor_margin: 0.01     # [m] corridor planes keep verify.safety_margin + this from every obstacle point
 nominal_speed: 0.0        # [m/s] initial-guess speed; 0 -> v_max / 2
 max_leg: 3.0              # [m] longest straight leg of an R3 corridor chain
+run_up_accel: 4.0         # [m/s^2] SE(3) speed cap v^2 <= 2 a d from the room before/after a gap
 timeout: 60.0             # [s] safety net for one plan
 lqmt:
   rho: 100.0              # [m^2/s^8] time weight of the global LQMT trajectory

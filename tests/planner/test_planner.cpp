@@ -7,7 +7,9 @@
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
 #include "tn/map/world.hpp"
+#include "tn/map/pcd.hpp"
 #include "tn/planner/planner.hpp"
+#include "tn/trajectory/json.hpp"
 
 namespace {
 
@@ -35,7 +37,19 @@ struct Fixture {
     tn::traj::State s, g;
     s.p = a;
     g.p = b;
-    return planner.plan(*maps, s, g);
+    PlanResult r = planner.plan(*maps, s, g);
+    // TN_TEST_DUMP=prefix writes the cloud and the (possibly rejected) trajectory for plotting.
+    if (const char* dump = std::getenv("TN_TEST_DUMP")) {
+      const std::string name = std::string(dump) + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+      (void)tn::map::save_pcd(name + ".pcd", cloud);
+      tn::traj::PlanRecord rec;
+      rec.ok = true;
+      rec.radius = vehicle.radius_m;
+      rec.half_height = vehicle.half_height_m;
+      rec.traj = r.ok ? r.traj : r.rejected;
+      if (!rec.traj.empty()) (void)tn::traj::write_plan_json(name + ".json", rec);
+    }
+    return r;
   }
 };
 

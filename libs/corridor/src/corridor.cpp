@@ -60,13 +60,16 @@ Status CorridorBuilder::set_options(const CorridorOptions& options) {
 
 void CorridorBuilder::gather(const map::PointIndex& obstacles, const Eigen::Matrix3d& Rb, const Eigen::Vector3d& c,
                              const Eigen::Vector3d& h) {
-  const Eigen::Vector3d e = Rb.cwiseAbs() * h;  // half-extents of the box's axis-aligned bounds
+  // Points just outside the box still matter when they are balls of radius point_margin_m: a
+  // ball centred outside can reach into the box. Gather from the box grown by the margin.
+  const Eigen::Vector3d hm = h + Eigen::Vector3d::Constant(opts_.point_margin_m);
+  const Eigen::Vector3d e = Rb.cwiseAbs() * hm;  // half-extents of the grown box's axis-aligned bounds
   obstacles.box_query(c - e, c + e, idx_);
   world_.clear();
   const auto& pts = obstacles.points();
   for (const std::uint32_t i : idx_) {
     const Eigen::Vector3d l = Rb.transpose() * (pts[i] - c);
-    if ((l.cwiseAbs().array() <= h.array()).all()) world_.push_back(pts[i]);
+    if ((l.cwiseAbs().array() <= hm.array()).all()) world_.push_back(pts[i]);
   }
 }
 

@@ -201,7 +201,16 @@ Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int t
 
 /// SE(3) sub-problem around the HRS path q. On success the block's ends are waypoints of q that are
 /// free for the sphere (so R3 pieces can join there).
-Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
+double polyline_length(const std::vector<Vector3d>& pts, std::size_t from = 0, std::size_t to = SIZE_MAX) {
+  double len = 0;
+  to = std::min(to, pts.size());
+  for (std::size_t i = from + 1; i < to; ++i) len += (pts[i] - pts[i - 1]).norm();
+  return len;
+}
+
+/// `run_before` / `run_after`: path length available to the neighbouring R3 pieces [m] (to reach
+/// the block's entry speed from the previous state, and to stop after it at the goal).
+Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, double run_before, double run_after) {
   const int n = static_cast<int>(q.size());
   if (n < 2) return Error(ErrorCode::kFailed, "HRS path too short");
   const double r = ctx.vehicle.radius_m;
@@ -311,7 +320,14 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q) {
   prob.kind = traj::PieceKind::kSE3;
   prob.head.p = q[qb];
   prob.tail.p = q[qe];
-  const double v_nom = ctx.nominal_speed();
+  // Through the gap no faster than the neighbouring R3 pieces can reach and shed with a gentle
+  // acceleration over the room they have (v² = 2·a·d), so the free end states stay joinable.
+  const double a_run = ctx.opts.run_up_accel_mps2;
+  const double run_b = run_before + polyline_length(q, 0, static_cast<std::size_t>(qb) + 1);
+  const double run_a = run_after + polyline_length(q, static_cast<std::size_t>(qe));
+  prob.v_max = std::min({prob.v_max, std::sqrt(2 * a_run * run_b), std::sqrt(2 * a_run * run_a)});
+  prob.v_max = std::max(prob.v_max, 0.5);
+  const double v_nom = std::min(ctx.nominal_speed(), 0.8 * prob.v_max);
   const Vector3d dh = (q[std::min(qb + 1, n - 1)] - q[std::max(qb - 1, 0)]);
   const Vector3d dt = (q[std::min(qe + 1, n - 1)] - q[std::max(qe - 1, 0)]);
   prob.head.v = dh.norm() > 1e-9 ? Vector3d(dh.normalized() * v_nom) : Vector3d::Zero();
@@ -428,7 +444,10 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       rep.decision = "R3";
       chunks.back().insert(chunks.back().end(), dec->path.begin(), dec->path.end());
     } else {
-      auto block = solve_se3(ctx, dec->path);
+      const double run_before = polyline_length(chunks.back());
+      const Vector3d next = si + 1 < segments.size() ? segments[si + 1].s : goal.p;
+      const double run_after = (next - seg.e).norm();
+      auto block = solve_se3(ctx, dec->path, run_before, run_after);
       if (block) {
         rep.decision = "SE3";
         const auto& q = dec->path;

@@ -127,6 +127,7 @@ Status VerifierOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("stop_at_first_violation", stop_at_first_violation));
   TN_RETURN_IF_ERROR(node.get("max_samples", max_samples, Range::Closed(1000, 1e9)));
   TN_RETURN_IF_ERROR(node.get("yaw_v_min", yaw_v_min_mps, Range::OpenClosed(0, 10), "m/s"));
+  TN_RETURN_IF_ERROR(node.get("check_yaw_rate", check_yaw_rate));
   return Status::Ok();
 }
 
@@ -254,7 +255,10 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
     }
     fs.yaw = heading;
     const Eigen::Vector3d w = traj::flat_body_rate(fs);
-    const double wmax = w.cwiseAbs().maxCoeff();
+    // Roll and pitch rates are fixed by the position trajectory (the thrust axis' turn rate); the
+    // yaw rate only by the heading policy, which the tracker rate-limits (the body ellipsoid is
+    // symmetric about its thrust axis, so heading never affects collision). See check_yaw_rate.
+    const double wmax = opts.check_yaw_rate ? w.cwiseAbs().maxCoeff() : std::max(std::abs(w.x()), std::abs(w.y()));
     rep.max_body_rate = std::max(rep.max_body_rate, wmax);
     if (wmax > vehicle.body_rate_max_radps * (1 + tol))
       chk.add(Violation::kBodyRate, tglob, i, st.p, wmax - vehicle.body_rate_max_radps, [&] {

@@ -19,7 +19,8 @@
 // Local box: point seeds — world-axis-aligned, seed ± box_half_extents_m. Line seeds — aligned with
 // the segment: axis 1 along b−a with half-extent |b−a|/2 + hx, axis 2 horizontal (z × axis 1;
 // world y if the segment is vertical) with hy, axis 3 = axis 1 × axis 2 with hz; centred on the
-// midpoint. Obstacles: PointIndex::box_query of the box's axis-aligned bounds, filtered to the box.
+// midpoint. Obstacles: PointIndex::box_query of the box grown by point_margin_m (a margin ball centred
+// just outside the box can reach into it), filtered to that grown box.
 //
 // Guarantees (margin 0): the seed (both ends of a line seed) lies inside the polytope, and no
 // obstacle point of the box lies strictly inside. With a margin > 0 the seed can end up outside

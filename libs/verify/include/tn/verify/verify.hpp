@@ -22,7 +22,8 @@
 //     [thrust_min, thrust_max] at every grid instant and at the extrema between them: a sign change
 //     of d/dt|f|² between two grid instants is refined by bisection on the exact polynomial (two
 //     extrema closer than one grid step can hide each other; the error is second order in the step).
-//     Every body-rate component ≤ body_rate_max on the grid. Each limit has a relative tolerance.
+//     Every roll/pitch body-rate component (and the yaw rate with check_yaw_rate) ≤ body_rate_max on
+//     the grid. Each limit has a relative tolerance.
 //   * bounds (when a grid is given): the centre p(t) stays inside the grid's box.
 //
 // Cost: about one point-index query per few centimetres of trajectory near obstacles, fewer in the
@@ -70,10 +71,16 @@ struct VerifierOptions {
   int max_samples = 20'000'000;
   /// Heading held where the horizontal speed is below this, for the body-rate yaw term [m/s], (0, 10].
   double yaw_v_min_mps = 0.1;
+  /// Include the yaw rate of the velocity-tangent heading in the body-rate limit. Off by default:
+  /// the tangent heading turns arbitrarily fast where the horizontal speed passes near zero, the
+  /// tracker rate-limits its heading reference, and the body ellipsoid R·diag(r, r, h) is symmetric
+  /// about its thrust axis, so heading never affects collision. The roll and pitch rates, which the
+  /// position trajectory fixes, are always checked.
+  bool check_yaw_rate = false;
 
   /// Reads the keys safety_margin [m], max_step [m], continuity_tol, check_limits, limit_rel_tol,
   /// min_samples_per_piece, clearance_skipping, clearance_lookahead [m], stop_at_first_violation,
-  /// max_samples, yaw_v_min [m/s]
+  /// max_samples, yaw_v_min [m/s], check_yaw_rate
   /// (all optional) from `node`. Does not call finish().
   Status load(const ConfigNode& node);
 };
