@@ -35,6 +35,23 @@ void BM_SE3_Slot_FreeEnds(benchmark::State& state) {
 }
 BENCHMARK(BM_SE3_Slot_FreeEnds)->Unit(benchmark::kMillisecond);
 
+void BM_SE3_NarrowSlot_121(benchmark::State& state) {
+  test::SlotScene scene;
+  scene.half_width = 0.15;  // 0.30 m: needs a real roll
+  OptimProblem p = scene.problem(traj::PieceKind::kSE3);
+  p.pieces_per_corridor = {1, 2, 1};
+  OptimSummary last;
+  for (auto _ : state) {
+    const OptimResult r = optimize(p);
+    benchmark::DoNotOptimize(r.traj.size());
+    last = r.summary;
+  }
+  state.counters["iters"] = last.iterations;
+  state.counters["evals"] = last.evaluations;
+  state.counters["converged"] = last.converged;
+}
+BENCHMARK(BM_SE3_NarrowSlot_121)->Unit(benchmark::kMillisecond);
+
 void BM_R3_TenBoxes(benchmark::State& state) {
   const OptimProblem p = test::bent_corridor_problem();
   OptimSummary last;
@@ -57,6 +74,15 @@ void BM_CostEval_SE3(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(opt.cost(x, g));
 }
 BENCHMARK(BM_CostEval_SE3)->Unit(benchmark::kMicrosecond);
+
+void BM_CostEval_R3_TenBoxes(benchmark::State& state) {
+  const OptimProblem p = test::bent_corridor_problem();
+  TrajectoryOptimizer opt;
+  if (!opt.setup(p, OptimOptions{}).ok()) state.SkipWithError("setup");
+  Eigen::VectorXd x = opt.initial_x(), g(opt.dimension());
+  for (auto _ : state) benchmark::DoNotOptimize(opt.cost(x, g));
+}
+BENCHMARK(BM_CostEval_R3_TenBoxes)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace tn::optim

@@ -18,6 +18,12 @@ struct HPolytope {
   int faces() const { return static_cast<int>(A.rows()); }
 };
 
+/// From any `{A, b}` polytope type (e.g. `tn::corridor::Polytope`) without depending on its library.
+template <typename P>
+HPolytope to_hpolytope(const P& p) {
+  return HPolytope{p.A, p.b};
+}
+
 /// Checks sizes, finiteness and non-zero rows; `what` names the polytope in the message.
 Status validate(const HPolytope& p, const std::string& what);
 /// Scales each row to a unit normal (and its offset alike). Precondition: `validate` passed.
