@@ -121,10 +121,12 @@ struct CostTerms {
 
 struct OptimSummary {
   bool converged = false;  ///< L-BFGS met a tolerance AND the result is feasible (below).
-  bool feasible = false;   ///< worst violation within the tolerances.
-  int iterations = 0;      ///< L-BFGS iterations (all rounds).
-  int escalations = 0;     ///< Penalty-escalation rounds used.
-  int evaluations = 0;     ///< Cost+gradient evaluations.
+  /// Worst violation within the tolerances on the dense check. A caller that needs safety rather than
+  /// optimality (e.g. after a benign line-search failure) may accept a feasible result.
+  bool feasible = false;
+  int iterations = 0;   ///< L-BFGS iterations (all rounds).
+  int escalations = 0;  ///< Penalty-escalation rounds used.
+  int evaluations = 0;  ///< Cost+gradient evaluations.
   double initial_cost = 0.0;
   double final_cost = 0.0;  ///< With the (possibly escalated) weights of the last round.
   CostTerms initial_terms, final_terms;
