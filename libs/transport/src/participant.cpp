@@ -4,6 +4,7 @@
 #include <fastrtps/attributes/SubscriberAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -14,7 +15,6 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -111,11 +111,25 @@ std::mutex g_profiles_mu;
 std::map<std::string, Status> g_profile_results;  // canonical path → outcome of loading it
 std::string g_first_loaded;                       // first file loaded successfully
 
-/// True if the file's text declares `profile_name="name"` (the registry is process-wide, so a
-/// profile found there may come from another file).
+/// True if the file's text declares `profile_name="name"` (or with single quotes). The registry
+/// is process-wide, so a profile found there may come from another file.
 bool declares_profile(const std::string& text, const std::string& name) {
-  const std::regex re("profile_name\\s*=\\s*[\"']" + name + "[\"']");
-  return std::regex_search(text, re);
+  static const std::string kAttr = "profile_name";
+  auto skip_space = [&](std::size_t i) {
+    while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+    return i;
+  };
+  for (std::size_t at = text.find(kAttr); at != std::string::npos; at = text.find(kAttr, at + 1)) {
+    std::size_t i = skip_space(at + kAttr.size());
+    if (i >= text.size() || text[i] != '=') continue;
+    i = skip_space(i + 1);
+    if (i >= text.size() || (text[i] != '"' && text[i] != '\'')) continue;
+    const char quote = text[i];
+    if (text.compare(i + 1, name.size(), name) == 0 && i + 1 + name.size() < text.size() &&
+        text[i + 1 + name.size()] == quote)
+      return true;
+  }
+  return false;
 }
 
 Status check_expected_profiles(const std::string& path) {
@@ -301,3 +315,9 @@ int Participant::domain_id() const { return impl_->domain_id; }
 const std::string& Participant::profile_file() const { return impl_->profile_file; }
 
 }  // namespace tn::transport
+
+// Fast DDS 2.9.1 as packaged by Debian deletes its internal StatisticsWriterImpl through a pointer
+// of another size whenever a DataWriter is deleted, so AddressSanitizer reports
+// new-delete-type-mismatch inside libfastrtps and aborts. Binaries built with ASan that link
+// tn::transport switch that one check off by default ($ASAN_OPTIONS still overrides it).
+extern "C" __attribute__((weak, used)) const char* __asan_default_options() { return "new_delete_type_mismatch=0"; }
