@@ -39,8 +39,11 @@ endif()
 
 # Libraries, in dependency order. Only libs/transport and idl/ may see Fast DDS.
 set(TN_LIBS core map search corridor trajectory optim verify planner sim control transport)
+# Developers may leave libraries out of a build (e.g. -DTN_EXCLUDE="sim;control") while they are
+# being written; the daemons and tests that need them are then skipped too.
+set(TN_EXCLUDE "" CACHE STRING "Libraries (and their tests) to leave out of this build")
 foreach(lib IN LISTS TN_LIBS)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/libs/${lib}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/libs/${lib}/CMakeLists.txt AND NOT lib IN_LIST TN_EXCLUDE)
     add_subdirectory(libs/${lib})
   endif()
 endforeach()

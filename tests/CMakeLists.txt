@@ -2,7 +2,7 @@
 # multi-process integration tests (label "integration"). Benchmarks live beside their tests
 # (tn_add_bench) and are not run by ctest.
 foreach(dir core map search corridor trajectory optim verify planner transport sim control integration)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND NOT dir IN_LIST TN_EXCLUDE)
     add_subdirectory(${dir})
   endif()
 endforeach()

@@ -108,6 +108,20 @@ TEST(Flatness, RateNormConsistentAndDifferentiable) {
       EXPECT_NEAR(r.grad_a[k], da, 1e-5 * (1 + std::abs(da)));
       EXPECT_NEAR(r.grad_j[k], dj, 1e-5 * (1 + std::abs(dj)));
     }
+    // Tilt rate only: ω₁² + ω₂² = ‖ż_b‖², with its own gradients.
+    const RateNormSq t = body_rate_sq(v, a, j, eps, kGravity, true, false);
+    EXPECT_NEAR(t.value, o.omega.head<2>().squaredNorm(), 1e-9 * (1 + t.value));
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d e = Eigen::Vector3d::Zero();
+      e[k] = h;
+      const double da = (body_rate_sq(v, a + e, j, eps, kGravity, false, false).value -
+                         body_rate_sq(v, a - e, j, eps, kGravity, false, false).value) / (2 * h);
+      const double dj = (body_rate_sq(v, a, j + e, eps, kGravity, false, false).value -
+                         body_rate_sq(v, a, j - e, eps, kGravity, false, false).value) / (2 * h);
+      EXPECT_NEAR(t.grad_a[k], da, 1e-5 * (1 + std::abs(da)));
+      EXPECT_NEAR(t.grad_j[k], dj, 1e-5 * (1 + std::abs(dj)));
+      EXPECT_EQ(t.grad_v[k], 0.0);
+    }
   }
 }
 

@@ -83,7 +83,7 @@ double yaw_rate_from_velocity(const Eigen::Vector3d& v, const Eigen::Vector3d& a
 }
 
 RateNormSq body_rate_sq(const Eigen::Vector3d& v, const Eigen::Vector3d& a, const Eigen::Vector3d& j, double eps,
-                        double gravity, bool with_gradient) {
+                        double gravity, bool with_gradient, bool with_yaw) {
   // ‖ω‖² = ‖ż_b‖² + ω₃²  (the tilt rate and the rate about z_b; independent of ψ).
   RateNormSq r;
   const Eigen::Vector3d z(a.x(), a.y(), a.z() + gravity);
@@ -96,7 +96,7 @@ RateNormSq body_rate_sq(const Eigen::Vector3d& v, const Eigen::Vector3d& a, cons
   const double d = clamped ? kMinOnePlusGamma : 1.0 + ga;
   const double den = v.x() * v.x() + v.y() * v.y() + eps * eps;
   const double yr = (v.x() * a.y() - v.y() * a.x()) / den;
-  const double w = (be * ad - al * bd) / d + yr;
+  const double w = with_yaw ? (be * ad - al * bd) / d + yr : 0.0;
   r.value = zdot.squaredNorm() + w * w;
   if (!with_gradient) return r;
   const Eigen::Vector3d gyr_a(-v.y() / den, v.x() / den, 0.0);

@@ -105,6 +105,7 @@ Status OptimOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("weights.jerk", weight_jerk, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("weights.thrust", weight_thrust, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("weights.body_rate", weight_body_rate, nonneg, ""));
+  TN_RETURN_IF_ERROR(node.get("body_rate_includes_yaw", body_rate_includes_yaw));
   TN_RETURN_IF_ERROR(node.get("samples_per_piece", samples_per_piece, Range::Closed(2, 256)));
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, Range::Closed(0, 1), "m"));
   TN_RETURN_IF_ERROR(node.get("penalty_smoothing", penalty_smoothing, Range::OpenClosed(0, 1), ""));
@@ -322,9 +323,9 @@ double TrajectoryOptimizer::Impl::penalties() {
       }
       // Body rate.
       if (w_w > 0.0) {
-        const double wn = std::sqrt(body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, false).value);
+        const double wn = std::sqrt(body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw).value);
         if (wn > 0.0 && smoothed_l1(wn - prob.body_rate_max, mu, f, df)) {
-          const RateNormSq rs = body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, true);
+          const RateNormSq rs = body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, true, opt.body_rate_includes_yaw);
           pf[kFamRate] += w_w * f;
           const double k = w_w * df / (2.0 * wn);
           gv += k * rs.grad_v;
@@ -431,7 +432,7 @@ double TrajectoryOptimizer::Impl::worst(const traj::Trajectory& t, std::string* 
       note(kFamJerk, st.j.norm() - prob.j_max, static_cast<int>(i));
       note(kFamThrust, std::max(fz - prob.thrust_max, prob.thrust_min - fz), static_cast<int>(i));
       note(kFamRate,
-           std::sqrt(body_rate_sq(st.v, st.a, st.j, opt.yaw_rate_epsilon_mps, kGravity, false).value) -
+           std::sqrt(body_rate_sq(st.v, st.a, st.j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw).value) -
                prob.body_rate_max,
            static_cast<int>(i));
     }

@@ -70,7 +70,9 @@ struct RateNormSq {
   Eigen::Vector3d grad_a = Eigen::Vector3d::Zero();  ///< ∂‖ω‖²/∂a
   Eigen::Vector3d grad_j = Eigen::Vector3d::Zero();  ///< ∂‖ω‖²/∂j
 };
+/// `with_yaw` false: only the tilt rate ‖ż_b‖² = ω₁² + ω₂² (what the position trajectory fixes; the
+/// heading's rate is the tracker's to limit — see tn::verify::VerifierOptions::check_yaw_rate).
 RateNormSq body_rate_sq(const Eigen::Vector3d& v, const Eigen::Vector3d& a, const Eigen::Vector3d& j, double eps,
-                        double gravity = kGravity, bool with_gradient = true);
+                        double gravity = kGravity, bool with_gradient = true, bool with_yaw = true);
 
 }  // namespace tn::optim

@@ -84,6 +84,9 @@ struct OptimOptions {
   double corridor_margin_m = 0.02;      ///< Safety margin: faces are b − margin [m], [0, 1].
   double penalty_smoothing = 1e-2;      ///< μ of φ_μ, in each constraint's unit, (0, 1].
   double yaw_rate_epsilon_mps = 0.3;    ///< ε of the regularised yaw rate [m/s], (0, 10].
+  /// Limit the full ‖ω‖ including the tangent heading's yaw rate (true), or only the tilt rate
+  /// ‖ż_b‖ (false, default: matches the verifier; the body is symmetric about z_b).
+  bool body_rate_includes_yaw = false;
   int default_pieces_per_corridor = 1;  ///< When OptimProblem::pieces_per_corridor is empty, [1, 8].
   double initial_speed_fraction = 0.5;  ///< Initial durations: distance / (fraction · v_max), (0, 1].
   // --- L-BFGS
