@@ -8,6 +8,7 @@ corridor_margin: 0.01     # [m] corridor planes keep verify.safety_margin + this
 nominal_speed: 0.0        # [m/s] initial-guess speed; 0 -> v_max / 2
 max_leg: 3.0              # [m] longest straight leg of an R3 corridor chain
 run_up_accel: 4.0         # [m/s^2] SE(3) speed cap v^2 <= 2 a d from the room before/after a gap
+se3_approach: 0.8         # [m] path kept in an SE(3) block on each side of a narrow place
 timeout: 60.0             # [s] safety net for one plan
 lqmt:
   rho: 100.0              # [m^2/s^8] time weight of the global LQMT trajectory

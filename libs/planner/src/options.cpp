@@ -24,6 +24,7 @@ Status PlannerOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, Range::Closed(0, 0.2), "m"));
   TN_RETURN_IF_ERROR(node.get("nominal_speed", nominal_speed_mps, Range::Closed(0, 30), "m/s"));
   TN_RETURN_IF_ERROR(node.get("max_leg", max_leg_m, Range::OpenClosed(0, 20), "m"));
+  TN_RETURN_IF_ERROR(node.get("se3_approach", se3_approach_m, Range::Closed(0, 5), "m"));
   TN_RETURN_IF_ERROR(node.get("run_up_accel", run_up_accel_mps2, Range::OpenClosed(0, 100), "m/s^2"));
   TN_RETURN_IF_ERROR(node.get("timeout", timeout_s, Range::OpenClosed(0, 3600), "s"));
   if (node.has("bounds")) {

@@ -254,9 +254,19 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   }
   // Ends: the nearest waypoints outside the narrow part where the sphere clears every point by the
   // corridor margins (so both the SE(3) corridors and the adjoining R3 corridors hold them).
+  // Then further out until the block has at least se3_approach_m of path on each side of the
+  // narrow part (room to roll into the gap's attitude and back), as far as the path allows.
   int qb = nb, qe = ne;
   while (qb > 0 && !ctx.end_free(q[qb])) --qb;
   while (qe < n - 1 && !ctx.end_free(q[qe])) ++qe;
+  for (int k = qb; k > 0 && (q[nb] - q[k]).norm() < ctx.opts.se3_approach_m;) {
+    --k;
+    if (ctx.end_free(q[k])) qb = k;
+  }
+  for (int k = qe; k < n - 1 && (q[k] - q[ne]).norm() < ctx.opts.se3_approach_m;) {
+    ++k;
+    if (ctx.end_free(q[k])) qe = k;
+  }
   if (!ctx.end_free(q[qb]) || !ctx.end_free(q[qe]))
     return Error(ErrorCode::kFailed, "no sphere-free waypoint on the HRS path around the narrow place");
 
