@@ -1,0 +1,154 @@
+// OccupancyMap benchmarks at the default window (20 × 20 × 6 m at 0.08 m: 250 × 250 × 75 cells):
+// inserting a 20k-point LiDAR scan (40 m range cap), sliding, snapshots and the planning DualMap.
+//   build-*/bin/bench_occupancy --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "tn/map/occupancy.hpp"
+
+namespace {
+
+using V3 = Eigen::Vector3d;
+
+// A spinning-LiDAR-like scan (32 beams over ±22.5° × 625 azimuths = 20 000 rays) from `o` in a
+// 30 × 30 m hall with a floor 1.5 m below the sensor, no ceiling (upward rays return nothing: they
+// are given as points 100 m away, beyond the cap) and a few pillars; returns are ray-cast analytically.
+tn::map::PointCloud lidar_scan(const V3& o, double yaw0) {
+  tn::map::PointCloud pts;
+  pts.reserve(20000);
+  const double floor_z = o.z() - 1.5;
+  const V3 pillars[] = {{3, 2, 0}, {-4, 5, 0}, {6, -6, 0}, {-7, -3, 0}, {1, -8, 0}};
+  for (int b = 0; b < 32; ++b) {
+    const double el = (-22.5 + 45.0 * b / 31) * M_PI / 180;
+    for (int a = 0; a < 625; ++a) {
+      const double az = yaw0 + 2 * M_PI * a / 625;
+      const V3 d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      double t = 100.0;
+      for (int ax = 0; ax < 2; ++ax)  // hall walls at ±15 m
+        if (d[ax] != 0) t = std::min(t, ((d[ax] > 0 ? 15.0 : -15.0) - o[ax]) / d[ax]);
+      if (d.z() < 0) t = std::min(t, (floor_z - o.z()) / d.z());
+      for (const V3& p : pillars) {  // vertical cylinders of radius 0.4 m
+        const double dx = o.x() - p.x(), dy = o.y() - p.y();
+        const double A = d.x() * d.x() + d.y() * d.y(), B = 2 * (dx * d.x() + dy * d.y()), C = dx * dx + dy * dy - 0.16;
+        const double disc = B * B - 4 * A * C;
+        if (A > 0 && disc >= 0) {
+          const double tc = (-B - std::sqrt(disc)) / (2 * A);
+          if (tc > 0) t = std::min(t, tc);
+        }
+      }
+      pts.push_back(o + t * d);
+    }
+  }
+  return pts;
+}
+
+tn::map::OccupancyMap make_map() {
+  auto m = tn::map::OccupancyMap::create(tn::map::OccupancyOptions{});
+  if (!m) {
+    std::fprintf(stderr, "bench_occupancy: %s\n", m.status().to_string().c_str());
+    std::exit(1);
+  }
+  return std::move(*m);
+}
+
+// A map that has seen a few scans (steady state).
+const tn::map::OccupancyMap& warm_map() {
+  static const tn::map::OccupancyMap m = [] {
+    tn::map::OccupancyMap r = make_map();
+    for (int k = 0; k < 5; ++k) {
+      const V3 o(0.1 * k, 0.05 * k, 0.02);
+      (void)r.insert_scan(o, lidar_scan(o, 0.01 * k), k);
+    }
+    return r;
+  }();
+  return m;
+}
+
+void BM_InsertScan20k(benchmark::State& state) {
+  tn::map::OccupancyMap m = warm_map();
+  std::vector<V3> origins;
+  std::vector<tn::map::PointCloud> scans;
+  for (int k = 0; k < 4; ++k) {
+    origins.emplace_back(0.03 * k, -0.02 * k, 0.01 * k);
+    scans.push_back(lidar_scan(origins.back(), 0.003 * k));
+  }
+  std::size_t i = 0, visited = 0;
+  for (auto _ : state) {
+    const std::size_t k = i % scans.size();
+    auto st = m.insert_scan(origins[k], scans[k], static_cast<tn::TimeNs>(i));
+    visited = st->cells_visited;
+    benchmark::DoNotOptimize(st);
+    ++i;
+  }
+  state.counters["rays"] = 20000;
+  state.counters["cells_visited"] = static_cast<double>(visited);
+}
+BENCHMARK(BM_InsertScan20k)->Unit(benchmark::kMillisecond);
+
+// One cell along x (the common case while flying), back and forth.
+void BM_SlideOneCell(benchmark::State& state) {
+  tn::map::OccupancyMap m = warm_map();
+  int k = 0;
+  for (auto _ : state) {
+    auto r = m.slide_to(V3((k & 1) ? 0.08 : 0.0, 0.0, 0.0) + V3(0.04, 0.04, 0.04));
+    benchmark::DoNotOptimize(r);
+    ++k;
+  }
+}
+BENCHMARK(BM_SlideOneCell)->Unit(benchmark::kMicrosecond);
+
+// 0.5 m diagonally on all three axes (6 cells each), back and forth.
+void BM_SlideHalfMetreDiagonal(benchmark::State& state) {
+  tn::map::OccupancyMap m = warm_map();
+  int k = 0;
+  for (auto _ : state) {
+    auto r = m.slide_to(V3::Constant((k & 1) ? 0.5 : 0.0));
+    benchmark::DoNotOptimize(r);
+    ++k;
+  }
+}
+BENCHMARK(BM_SlideHalfMetreDiagonal)->Unit(benchmark::kMicrosecond);
+
+void BM_Snapshot(benchmark::State& state) {
+  const tn::map::OccupancyMap& m = warm_map();
+  tn::map::OccupancySnapshot s;
+  m.snapshot(s);
+  for (auto _ : state) {
+    m.snapshot(s);
+    benchmark::DoNotOptimize(s.occupied.data());
+  }
+  state.counters["bytes"] =
+      static_cast<double>(8 * (s.occupied.size() + s.known.size() + s.lrm_occupied.size() + s.lrm_known.size()));
+}
+BENCHMARK(BM_Snapshot)->Unit(benchmark::kMillisecond);
+
+void BM_ToDualMap(benchmark::State& state) {
+  const tn::map::OccupancyMap& m = warm_map();
+  const tn::VehicleConfig v;
+  std::size_t points = 0;
+  for (auto _ : state) {
+    auto d = m.to_dual_map(v);
+    points = d->points.points().size();
+    benchmark::DoNotOptimize(d);
+  }
+  state.counters["points"] = static_cast<double>(points);
+}
+BENCHMARK(BM_ToDualMap)->Unit(benchmark::kMillisecond);
+
+void BM_DualMapFromSnapshot(benchmark::State& state) {
+  const tn::map::OccupancySnapshot s = warm_map().snapshot();
+  const tn::VehicleConfig v;
+  for (auto _ : state) {
+    auto d = tn::map::dual_map_from_snapshot(s, v);
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_DualMapFromSnapshot)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
