@@ -231,6 +231,22 @@ TEST(Mpc, ReferenceIsTheFlatnessFeedForward) {
   EXPECT_NEAR(e.thrust, kGravity, 1e-12);
 }
 
+TEST(Mpc, TimeGoingBackwardsOrJumpingIsHarmless) {
+  auto mpc = Mpc::create(kVehicle);
+  ASSERT_TRUE(mpc.ok());
+  const Trajectory tr({traj::min_snap_fixed_time(rest({0, 0, 1}), rest({3, 1, 2}), 2.0)});
+  mpc->set_reference(tr, 0, 0.0);
+  VehicleState s;
+  s.p = {0, 0, 1};
+  for (const TimeNs t : {TimeNs{500'000'000}, TimeNs{100'000'000}, TimeNs{-400'000'000}, TimeNs{90'000'000'000}}) {
+    const MpcCommand c = mpc->compute(s, t);
+    EXPECT_TRUE(c.valid);
+    EXPECT_TRUE(std::isfinite(c.thrust_mps2));
+    EXPECT_TRUE(c.body_rate_radps.allFinite());
+    EXPECT_EQ(c.qp.status, QpStatus::kSolved);
+  }
+}
+
 TEST(Mpc, So3LogExpRoundTrip) {
   for (const Eigen::Vector3d& w : {Eigen::Vector3d(0.1, -0.2, 0.3), Eigen::Vector3d(1e-10, 0, 0),
                                    Eigen::Vector3d(0, 3.1, 0), Eigen::Vector3d(2.0, 1.0, -1.5)}) {

@@ -296,7 +296,7 @@ MpcCommand Mpc::compute(const VehicleState& state, TimeNs now) {
   }
   // Warm start: the previous solution shifted by the elapsed time (linear interpolation).
   if (warm_) {
-    const double s = since / dt;
+    const double s = std::clamp(since / dt, 0.0, static_cast<double>(N));  // time going backwards: no shift
     for (int k = 0; k < N; ++k) {
       const double pos = std::min(k + s, static_cast<double>(N - 1));
       const int i0 = std::min(static_cast<int>(pos), N - 1);
