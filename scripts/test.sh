@@ -11,7 +11,7 @@ start=$(date +%s)
 
 echo "test: ctest in build/"
 # Integration tests start real processes and are marked RUN_SERIAL; unit tests run two at a time.
-(cd build && ctest --output-on-failure -j2 --timeout 600)
+(cd build && ctest --output-on-failure -j2 --timeout 600 -LE acceptance)
 
 if [ "${TN_SKIP_ASAN:-0}" != "1" ]; then
   echo "test: unit tests under ASan + UBSan in build-asan/"

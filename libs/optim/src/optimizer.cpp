@@ -106,6 +106,7 @@ Status OptimOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("weights.thrust", weight_thrust, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("weights.body_rate", weight_body_rate, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("body_rate_includes_yaw", body_rate_includes_yaw));
+  TN_RETURN_IF_ERROR(node.get("weights.free_end", weight_free_end, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("samples_per_piece", samples_per_piece, Range::Closed(2, 256)));
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, Range::Closed(0, 1), "m"));
   TN_RETURN_IF_ERROR(node.get("penalty_smoothing", penalty_smoothing, Range::OpenClosed(0, 1), ""));
@@ -389,6 +390,21 @@ double TrajectoryOptimizer::Impl::evaluate(const Eigen::VectorXd& x, Eigen::Vect
     for (int d = 0; d < 3; ++d) grad.segment<3>(off_head + 3 * d) = vaj_scale[d] * mg.head.col(d + 1);
   if (off_tail >= 0)
     for (int d = 0; d < 3; ++d) grad.segment<3>(off_tail + 3 * d) = vaj_scale[d] * mg.tail.col(d + 1);
+  // Free end states are pulled towards the caller's guess (v) and towards zero (a, j): without a
+  // price on them the optimiser may buy a cheaper block with end states that the neighbouring
+  // pieces cannot join (e.g. wind-up loops before a gap).
+  const double we[3] = {opt.weight_free_end, opt.weight_free_end * 1e-1, opt.weight_free_end * 1e-2};
+  auto regularise = [&](int off, const traj::State& guess) {
+    if (off < 0 || opt.weight_free_end <= 0) return;
+    const Eigen::Vector3d ref[3] = {guess.v, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    for (int d = 0; d < 3; ++d) {
+      const Eigen::Vector3d e = vaj_scale[d] * x.segment<3>(off + 3 * d) - ref[d];
+      J += we[d] * e.squaredNorm();
+      grad.segment<3>(off + 3 * d) += 2.0 * we[d] * vaj_scale[d] * e;
+    }
+  };
+  regularise(off_head, prob.head);
+  regularise(off_tail, prob.tail);
   return J;
 }
 

@@ -1,6 +1,7 @@
 #include "tn/planner/planner.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "line_seed.hpp"
@@ -162,7 +163,10 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
   StageTimer t(ctx.result.timing_s, "r3");
   optim::OptimResult r = optim::optimize(prob, ctx.opts.optim_r3);
   if (!r.status.ok()) return r.status.with_context("R3 optimisation");
-  if (!r.summary.feasible) return Error(ErrorCode::kFailed, "R3 optimisation infeasible: ", r.summary.brief());
+  if (!r.summary.feasible) {
+    ctx.result.rejected = r.traj;  // diagnostics only
+    return Error(ErrorCode::kFailed, "R3 optimisation infeasible: ", r.summary.brief());
+  }
   return r.traj;
 }
 
@@ -346,21 +350,43 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   prob.free_tail_vaj = true;
   for (const auto& p : polys) prob.corridors.push_back(to_h(p));
 
+  // A few solver settings in turn (the penalty method can stall in a poor local minimum): the
+  // configured one, then more pieces per corridor with stiffer end regularisation, then one piece.
+  // The first feasible result that the verifier accepts wins.
   Se3Block block;
-  {
-    StageTimer t(ctx.result.timing_s, "se3");
-    optim::OptimResult res = optim::optimize(prob, ctx.opts.optim_se3);
+  std::string why;
+  const optim::OptimOptions& base = ctx.opts.optim_se3;
+  const int k0 = std::max(1, base.default_pieces_per_corridor);
+  const std::array<std::pair<int, double>, 3> attempts = {
+      std::pair{k0, base.weight_free_end}, std::pair{k0 + 1, base.weight_free_end * 100.0},
+      std::pair{std::max(1, k0 - 1), base.weight_free_end * 10.0}};
+  bool solved = false;
+  for (std::size_t k = 0; k < attempts.size() && !solved; ++k) {
+    optim::OptimOptions oo = base;
+    oo.default_pieces_per_corridor = attempts[k].first;
+    oo.weight_free_end = attempts[k].second;
+    optim::OptimResult res;
+    {
+      StageTimer t(ctx.result.timing_s, "se3");
+      res = optim::optimize(prob, oo);
+    }
     if (!res.status.ok()) return res.status.with_context("SE(3) optimisation");
-    // Accepted when the optimiser's dense check finds it feasible; the verifier has the last word.
-    if (!res.summary.feasible)
-      return Error(ErrorCode::kFailed, "SE(3) optimisation infeasible: ", res.summary.brief());
-    block.traj = res.traj;
-  }
-  {
+    if (!res.summary.feasible) {
+      ctx.result.rejected = res.traj;  // diagnostics only
+      why += str(why.empty() ? "" : "; ", "attempt ", k + 1, ": infeasible: ", res.summary.brief());
+      continue;
+    }
     StageTimer t(ctx.result.timing_s, "verify");
-    const verify::VerifyReport rep = verify::verify(block.traj, ctx.maps.points, ctx.vehicle, ctx.opts.verify);
-    if (!rep.ok) return Error(ErrorCode::kFailed, "SE(3) piece rejected by the verifier: ", rep.summary());
+    const verify::VerifyReport rep = verify::verify(res.traj, ctx.maps.points, ctx.vehicle, ctx.opts.verify);
+    if (!rep.ok) {
+      ctx.result.rejected = res.traj;
+      why += str(why.empty() ? "" : "; ", "attempt ", k + 1, ": rejected by the verifier: ", rep.summary());
+      continue;
+    }
+    block.traj = std::move(res.traj);
+    solved = true;
   }
+  if (!solved) return Error(ErrorCode::kFailed, "SE(3) sub-problem: ", why);
   block.head = block.traj.state(0);
   block.tail = block.traj.state(block.traj.duration());
   block.q_begin = qb;
@@ -392,6 +418,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   auto fail = [&](const std::string& why) {
     result.ok = false;
     result.reason = why;
+    if (result.rejected.empty()) result.rejected = std::move(result.traj);
     result.traj = traj::Trajectory();
     result.planning_time_s = total.elapsed_s();
     return result;

@@ -78,7 +78,9 @@ struct OptimOptions {
   double weight_acceleration = 1e4;  ///< Per (m/s²)·s.
   double weight_jerk = 1e3;          ///< Per (m/s³)·s.
   double weight_thrust = 1e4;        ///< Per (m/s²)·s.
-  double weight_body_rate = 1e4;     ///< Per (rad/s)·s.
+  double weight_body_rate = 1e4;
+  /// Free end states: w·|v − v_guess|² + 0.1·w·|a|² + 0.01·w·|j|² (per (m/s)², ...), ≥ 0.
+  double weight_free_end = 100.0;     ///< Per (rad/s)·s.
   // --- penalty shape and integration
   int samples_per_piece = 16;           ///< Trapezoid intervals per piece, [2, 256].
   double corridor_margin_m = 0.02;      ///< Safety margin: faces are b − margin [m], [0, 1].
