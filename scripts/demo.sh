@@ -11,13 +11,15 @@ out=${TN_DEMO_OUT:-/tmp/tn-demo}
 mkdir -p "$out"
 
 if "$bin/tn" help | grep -q '^  plan '; then
-  echo "demo: generating a 5-wall maze (seed 100) and planning through its gaps"
-  "$bin/tn" world maze --seed 100 --walls 5 --out "$out/maze"
-  start=$(python3 -c "import yaml;d=yaml.safe_load(open('$out/maze.yaml'));print(','.join(map(str,d['start'])))")
-  goal=$(python3 -c "import yaml;d=yaml.safe_load(open('$out/maze.yaml'));print(','.join(map(str,d['goal'])))")
-  "$bin/tn" plan --map "$out/maze.pcd" --start "$start" --goal "$goal" --out "$out/maze_traj.json" \
-    --plot "$out/maze_traj.png"
-  echo "demo: trajectory in $out/maze_traj.json, picture in $out/maze_traj.png"
+  echo "demo: generating a maze wall with a narrow tilted gap (seed 7) and planning through it"
+  "$bin/tn" world maze --seed 7 --walls 1 --out "$out/maze"
+  read -r start goal < <(/usr/bin/python3 -c "import yaml;d=yaml.safe_load(open('$out/maze.yaml'));print(','.join(map(str,d['start'])), ','.join(map(str,d['goal'])))")
+  if "$bin/tn" plan --map "$out/maze.pcd" --start "$start" --goal "$goal" --out "$out/maze_traj.json" \
+      --plot "$out/maze_traj.png"; then
+    echo "demo: verified trajectory in $out/maze_traj.json, picture in $out/maze_traj.png"
+  else
+    echo "demo: planning did not succeed on this world (see the reason above and $out/maze_traj.png if written)"
+  fi
 fi
 
 echo "demo: two processes over Fast DDS: tn dds recv-trajectory <- tn dds send-trajectory"
