@@ -3,6 +3,8 @@
 //   build-*/bin/bench_occupancy --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -46,8 +48,10 @@ tn::map::PointCloud lidar_scan(const V3& o, double yaw0) {
   return pts;
 }
 
-tn::map::OccupancyMap make_map() {
-  auto m = tn::map::OccupancyMap::create(tn::map::OccupancyOptions{});
+tn::map::OccupancyMap make_map(int early_stop_cells = 0) {
+  tn::map::OccupancyOptions o;
+  o.ray_early_stop_cells = early_stop_cells;
+  auto m = tn::map::OccupancyMap::create(o);
   if (!m) {
     std::fprintf(stderr, "bench_occupancy: %s\n", m.status().to_string().c_str());
     std::exit(1);
@@ -68,26 +72,48 @@ const tn::map::OccupancyMap& warm_map() {
   return m;
 }
 
+// Cells of each state after the warm-up scans.
+std::array<std::size_t, 3> census(const tn::map::OccupancyMap& m) {
+  const tn::map::OccupancySnapshot s = m.snapshot();
+  std::array<std::size_t, 3> c{};
+  for (std::size_t w = 0; w < s.known.size(); ++w) {
+    c[2] += std::popcount(s.occupied[w]);
+    c[0] += std::popcount(s.known[w] & ~s.occupied[w]);
+  }
+  c[1] = static_cast<std::size_t>(s.dims.prod()) - c[0] - c[2];
+  return c;
+}
+
+// state.range(0): ray_early_stop_cells (0: exact Amanatides–Woo on every ray).
 void BM_InsertScan20k(benchmark::State& state) {
-  tn::map::OccupancyMap m = warm_map();
+  tn::map::OccupancyMap m = make_map(static_cast<int>(state.range(0)));
+  for (int k = 0; k < 5; ++k) {
+    const V3 o(0.1 * k, 0.05 * k, 0.02);
+    (void)m.insert_scan(o, lidar_scan(o, 0.01 * k), k);
+  }
+  const auto c = census(m);
+  state.counters["free_after_5"] = static_cast<double>(c[0]);
+  state.counters["occ_after_5"] = static_cast<double>(c[2]);
   std::vector<V3> origins;
   std::vector<tn::map::PointCloud> scans;
   for (int k = 0; k < 4; ++k) {
     origins.emplace_back(0.03 * k, -0.02 * k, 0.01 * k);
     scans.push_back(lidar_scan(origins.back(), 0.003 * k));
   }
-  std::size_t i = 0, visited = 0;
+  std::size_t i = 0, visited = 0, updated = 0;
   for (auto _ : state) {
     const std::size_t k = i % scans.size();
     auto st = m.insert_scan(origins[k], scans[k], static_cast<tn::TimeNs>(i));
     visited = st->cells_visited;
+    updated = st->cells_updated;
     benchmark::DoNotOptimize(st);
     ++i;
   }
   state.counters["rays"] = 20000;
   state.counters["cells_visited"] = static_cast<double>(visited);
+  state.counters["cells_updated"] = static_cast<double>(updated);
 }
-BENCHMARK(BM_InsertScan20k)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_InsertScan20k)->Arg(0)->Arg(1)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 
 // One cell along x (the common case while flying), back and forth.
 void BM_SlideOneCell(benchmark::State& state) {

@@ -2,6 +2,7 @@
 // planning DualMap and its rebuild from snapshot bits.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <random>
 
@@ -197,6 +198,33 @@ TEST(OccupancyMap, WithinOneScanAHitWinsOverAMiss) {
   // Each cell is updated once per scan however many rays cross it.
   insert(m, s, {V3(1.55, 0.05, 0.05), V3(1.55, 0.06, 0.05), V3(1.55, 0.04, 0.06)});
   EXPECT_NEAR(m.log_odds(V3(-1.05, 0.05, 0.05)), -26 / kLogOddsScale, 1e-12);
+}
+
+TEST(OccupancyMap, EarlyStopOnlyEverLeavesCellsLessFree) {
+  // One scan into an empty map: the approximate mode marks the same cells occupied and a subset of
+  // the exact mode's free cells (most of them).
+  const V3 o(-0.9, 0.02, 0.01);
+  PointCloud pts = wall_scan(o, 1.33, 120, 60);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.9, 1.9);
+  for (int i = 0; i < 2000; ++i) pts.emplace_back(u(rng), u(rng), 0.5 * u(rng));
+  OccupancyMap exact = make_map();
+  OccupancyOptions eo = small_options();
+  eo.ray_early_stop_cells = 2;
+  OccupancyMap early = make_map(eo);
+  insert(exact, o, pts);
+  insert(early, o, pts);
+  const OccupancySnapshot a = exact.snapshot(), b = early.snapshot();
+  EXPECT_EQ(a.occupied, b.occupied);
+  std::size_t free_a = 0, free_b = 0;
+  for (std::size_t w = 0; w < a.known.size(); ++w) {
+    const std::uint64_t fa = a.known[w] & ~a.occupied[w], fb = b.known[w] & ~b.occupied[w];
+    EXPECT_EQ(fb & ~fa, 0u) << "word " << w;  // free in the fast mode ⇒ free in the exact one
+    free_a += std::popcount(fa);
+    free_b += std::popcount(fb);
+  }
+  EXPECT_LT(free_b, free_a);
+  EXPECT_GT(free_b, free_a * 8 / 10);
 }
 
 TEST(OccupancyMap, SensorFrameOverloadMatchesWorldFrame) {

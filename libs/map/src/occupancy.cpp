@@ -79,6 +79,7 @@ Status OccupancyOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("range_cap", range_cap_m, Range::OpenClosed(0, 1000), "m"));
   TN_RETURN_IF_ERROR(node.get("min_range", min_range_m, Range::Closed(0, 1000), "m"));
   TN_RETURN_IF_ERROR(node.get("clear_no_return", clear_no_return));
+  TN_RETURN_IF_ERROR(node.get("ray_early_stop_cells", ray_early_stop_cells, Range::Closed(0, 1000)));
   TN_RETURN_IF_ERROR(node.get("recenter_distance", recenter_distance_m, Range::Closed(0, 100), "m"));
   const Status s = validate();
   if (!s.ok()) return InvalidArgument(node.where(), ": ", s.message());
@@ -110,6 +111,8 @@ Status OccupancyOptions::validate() const {
     return InvalidArgument(w, "range_cap = ", range_cap_m, " m is outside (0, 1000]");
   if (!(min_range_m >= 0 && min_range_m < range_cap_m))
     return InvalidArgument(w, "min_range = ", min_range_m, " m must lie in [0, range_cap = ", range_cap_m, ")");
+  if (ray_early_stop_cells < 0 || ray_early_stop_cells > 1000)
+    return InvalidArgument(w, "ray_early_stop_cells = ", ray_early_stop_cells, " is outside [0, 1000]");
   if (!(recenter_distance_m >= 0 && recenter_distance_m <= 100))
     return InvalidArgument(w, "recenter_distance = ", recenter_distance_m, " m is outside [0, 100]");
   const Eigen::Vector3i n = grid_dims(Eigen::Vector3d::Zero(), window_size_m, resolution_m);
@@ -190,9 +193,19 @@ Expected<OccupancyMap> OccupancyMap::create(const OccupancyOptions& options, con
   m.q_max_ = quantize(options.log_odds_max);
   m.q_occ_ = quantize(options.occupied_threshold);
   m.q_free_ = quantize(options.free_threshold);
-  const std::size_t n = static_cast<std::size_t>(m.dims_.x()) * m.dims_.y() * m.dims_.z();
-  m.cells_.assign(n, kUnknown);
-  m.touched_.assign(words_for(n), 0);
+  m.storage_dims_ = ((m.dims_.array() + 3) / 4 * 4).matrix();
+  const Eigen::Vector3i nb = m.storage_dims_ / 4;  // bricks per axis
+  m.sx_.resize(m.storage_dims_.x());
+  m.sy_.resize(m.storage_dims_.y());
+  m.sz_.resize(m.storage_dims_.z());
+  for (int i = 0; i < m.storage_dims_.x(); ++i) m.sx_[i] = static_cast<std::size_t>(i >> 2) * 64 + (i & 3);
+  for (int i = 0; i < m.storage_dims_.y(); ++i) m.sy_[i] = static_cast<std::size_t>(i >> 2) * nb.x() * 64 + (i & 3) * 4;
+  for (int i = 0; i < m.storage_dims_.z(); ++i)
+    m.sz_[i] = static_cast<std::size_t>(i >> 2) * nb.x() * nb.y() * 64 + (i & 3) * 16;
+  const std::size_t bricks = static_cast<std::size_t>(nb.x()) * nb.y() * nb.z();
+  m.cells_.assign(bricks * 64, kUnknown);
+  m.touched_.assign(bricks, 0);
+  m.hit_.assign(bricks, 0);
   if (!center.allFinite() || center.cwiseAbs().maxCoeff() > kMaxCoord)
     return InvalidArgument("occupancy map: initial centre (", center.transpose(), ") must be finite, within ",
                            kMaxCoord, " m");
@@ -202,13 +215,13 @@ Expected<OccupancyMap> OccupancyMap::create(const OccupancyOptions& options, con
 }
 
 void OccupancyMap::rebuild_wrap_tables() {
-  const std::size_t sx = dims_.x(), sxy = sx * dims_.y();
   wx_.resize(dims_.x());
   wy_.resize(dims_.y());
   wz_.resize(dims_.z());
-  for (int i = 0; i < dims_.x(); ++i) wx_[i] = mod(static_cast<long long>(origin_cell_.x()) + i, dims_.x());
-  for (int i = 0; i < dims_.y(); ++i) wy_[i] = mod(static_cast<long long>(origin_cell_.y()) + i, dims_.y()) * sx;
-  for (int i = 0; i < dims_.z(); ++i) wz_[i] = mod(static_cast<long long>(origin_cell_.z()) + i, dims_.z()) * sxy;
+  const Eigen::Vector3i& N = storage_dims_;
+  for (int i = 0; i < dims_.x(); ++i) wx_[i] = sx_[mod(static_cast<long long>(origin_cell_.x()) + i, N.x())];
+  for (int i = 0; i < dims_.y(); ++i) wy_[i] = sy_[mod(static_cast<long long>(origin_cell_.y()) + i, N.y())];
+  for (int i = 0; i < dims_.z(); ++i) wz_[i] = sz_[mod(static_cast<long long>(origin_cell_.z()) + i, N.z())];
 }
 
 void OccupancyMap::clear() { std::fill(cells_.begin(), cells_.end(), kUnknown); }
@@ -242,8 +255,11 @@ double OccupancyMap::log_odds(const Eigen::Vector3d& p) const {
 }
 
 // One ray in window-local cell units (cell (i,j,k) = [i, i+1) × ...), from o to e. Cells traversed
-// get a miss; if `ends_in_hit` the cell where the ray ends (the hit cell) is left out.
-void OccupancyMap::cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, bool ends_in_hit, ScanInsertStats& st) {
+// get a miss, except: the cell where the ray starts if `skip_first` and it starts inside the window;
+// the cell where it ends if `skip_last` and it ends inside the window; cells hit in this scan. With
+// `early_stop` the ray stops at the first cell already given a miss in this scan.
+void OccupancyMap::cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, bool skip_first, bool skip_last,
+                            bool early_stop, ScanInsertStats& st) {
   const Eigen::Vector3d d = e - o;
   if (d.squaredNorm() == 0.0) return;
   // Clip t ∈ [0, 1] to the window box [0, dims] (slab method).
@@ -259,7 +275,8 @@ void OccupancyMap::cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, 
     t1 = std::min(t1, tb);
   }
   if (!(t0 < t1)) return;
-  const bool skip_last = ends_in_hit && t1 >= 1.0;  // the ray ends inside the window, in its hit cell
+  skip_first = skip_first && t0 <= 0.0;  // the ray starts inside the window, in its hit cell
+  skip_last = skip_last && t1 >= 1.0;    // the ray ends inside the window, in its hit cell
 
   int c[3], step[3];
   double t_max[3], t_delta[3];
@@ -284,46 +301,58 @@ void OccupancyMap::cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, 
   const std::size_t* wy = wy_.data();
   const std::size_t* wz = wz_.data();
   std::uint64_t* touched = touched_.data();
+  const std::uint64_t* hit = hit_.data();
   std::int8_t* cells = cells_.data();
   const int q_miss = q_miss_, q_min = q_min_;
   std::size_t visited = 0, updated = 0;
+  // Returns false to stop the ray (early stop after `stop_run` consecutive cells already cleared in
+  // this scan).
+  const int stop_run = early_stop ? opt_.ray_early_stop_cells : std::numeric_limits<int>::max();
+  int run = 0;
   auto miss = [&](std::size_t l) {
     const std::uint64_t bit = std::uint64_t{1} << (l & 63);
     std::uint64_t& w = touched[l >> 6];
-    if (w & bit) return;
+    if (w & bit) return (hit[l >> 6] & bit) != 0 || ++run < stop_run;
+    run = 0;
     w |= bit;
     const int v = cells[l] == kUnknown ? 0 : cells[l];
     cells[l] = static_cast<std::int8_t>(std::max(v + q_miss, q_min));
     ++updated;
+    return true;
   };
-  // Scalars rather than arrays indexed by the stepping axis, and a branch-free choice of that axis
-  // (the choice is data-dependent and mispredicts often).
+  // Integer DDA: the ray parameters t ∈ [0, 1] in fixed point (2^40 per unit, so rounding moves a
+  // boundary by < 1e-8 cells over any ray that fits the window), scalars rather than arrays indexed
+  // by the stepping axis, and a branch-free choice of that axis. The loop-carried chain is then a few
+  // 1-cycle integer operations instead of floating-point min/compare/add latencies.
+  constexpr double kFix = 1099511627776.0;  // 2^40
+  constexpr std::int64_t kInf = std::int64_t{1} << 60;
+  auto fix = [&](double t) { return t >= 1e5 ? kInf : static_cast<std::int64_t>(std::llround(t * kFix)); };
   int cx = c[0], cy = c[1], cz = c[2];
   const int sx = step[0], sy = step[1], sz = step[2];
-  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
-  const double dx = t_delta[0], dy = t_delta[1], dz = t_delta[2];
+  std::int64_t tx = fix(t_max[0]), ty = fix(t_max[1]), tz = fix(t_max[2]);
+  const std::int64_t dx = fix(t_delta[0]), dy = fix(t_delta[1]), dz = fix(t_delta[2]);
+  const std::int64_t end = fix(t1);
   const unsigned nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  bool first = true;
   while (true) {
     const std::size_t l = wz[cz] + wy[cy] + wx[cx];
-    ++visited;
-    const double tmin = std::min(tx, std::min(ty, tz));
-    if (tmin >= t1) {  // the ray ends (or leaves the window) inside this cell
-      if (skip_last)
-        --visited;
-      else
-        miss(l);
-      break;
+    const std::int64_t tmin = std::min(tx, std::min(ty, tz));
+    const bool last = tmin >= end;  // the ray ends (or leaves the window) inside this cell
+    if (!(first && skip_first) && !(last && skip_last)) {
+      ++visited;
+      if (!miss(l)) break;
     }
-    miss(l);
+    if (last) break;
+    first = false;
     const bool bx = tx == tmin;
     const bool by = !bx && ty == tmin;
     const bool bz = !bx && !by;
     cx += bx ? sx : 0;
     cy += by ? sy : 0;
     cz += bz ? sz : 0;
-    tx += bx ? dx : 0.0;
-    ty += by ? dy : 0.0;
-    tz += bz ? dz : 0.0;
+    tx += bx ? dx : 0;
+    ty += by ? dy : 0;
+    tz += bz ? dz : 0;
     if ((static_cast<unsigned>(cx) >= nx) | (static_cast<unsigned>(cy) >= ny) | (static_cast<unsigned>(cz) >= nz))
       break;
   }
@@ -339,6 +368,7 @@ Expected<ScanInsertStats> OccupancyMap::insert_scan(const Eigen::Vector3d& senso
   ScanInsertStats st;
   st.rays = points_world.size();
   std::fill(touched_.begin(), touched_.end(), 0);
+  std::fill(hit_.begin(), hit_.end(), 0);
   const Eigen::Vector3d& o = sensor_origin_world;
   const double cap2 = opt_.range_cap_m * opt_.range_cap_m, min2 = opt_.min_range_m * opt_.min_range_m;
   const Eigen::Vector3d shift = origin_cell_.cast<double>();
@@ -365,6 +395,7 @@ Expected<ScanInsertStats> OccupancyMap::insert_scan(const Eigen::Vector3d& senso
     const std::size_t l = storage_index(c);
     if (get_bit(touched_, l)) continue;
     set_bit(touched_, l);
+    set_bit(hit_, l);
     const int v = cells_[l] == kUnknown ? 0 : cells_[l];
     cells_[l] = static_cast<std::int8_t>(std::min(v + q_hit_, static_cast<int>(q_max_)));
     ++st.cells_updated;
@@ -376,10 +407,16 @@ Expected<ScanInsertStats> OccupancyMap::insert_scan(const Eigen::Vector3d& senso
     if (d2 < min2) continue;
     if (d2 > cap2) {
       if (!opt_.clear_no_return) continue;
-      const Eigen::Vector3d e = o + (p - o) * (opt_.range_cap_m / std::sqrt(d2));
-      cast_ray(o_local, e * inv_res_ - shift, false, st);
+      const Eigen::Vector3d e = (o + (p - o) * (opt_.range_cap_m / std::sqrt(d2))) * inv_res_ - shift;
+      if (opt_.ray_early_stop_cells > 0) {
+        cast_ray(e, o_local, false, false, true, st);
+      } else {
+        cast_ray(o_local, e, false, false, false, st);
+      }
+    } else if (opt_.ray_early_stop_cells > 0) {
+      cast_ray(p * inv_res_ - shift, o_local, true, false, true, st);
     } else {
-      cast_ray(o_local, p * inv_res_ - shift, true, st);
+      cast_ray(o_local, p * inv_res_ - shift, false, true, false, st);
     }
   }
   stamp_ = stamp;
@@ -398,19 +435,18 @@ Expected<ScanInsertStats> OccupancyMap::insert_scan(const Eigen::Vector3d& t_wor
   return insert_scan(t_world_sensor, world_buf_, stamp);
 }
 
-// Resets every cell whose storage coordinate along `axis` is in [first, first + count) (mod dims).
+// Resets every cell whose storage coordinate along `axis` is in [first, first + count) (mod the
+// storage size).
 void OccupancyMap::reset_slab(int axis, int first, int count) {
-  const std::size_t nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  const std::vector<std::size_t>* tab[3] = {&sx_, &sy_, &sz_};
+  const std::vector<std::size_t>& ta = *tab[axis];
+  const std::vector<std::size_t>& tb = *tab[(axis + 1) % 3];
+  const std::vector<std::size_t>& tc = *tab[(axis + 2) % 3];
   std::int8_t* cells = cells_.data();
   for (int k = 0; k < count; ++k) {
-    const std::size_t s = static_cast<std::size_t>((first + k) % dims_[axis]);
-    if (axis == 2) {
-      std::memset(cells + s * nx * ny, kUnknown, nx * ny);
-    } else if (axis == 1) {
-      for (std::size_t z = 0; z < nz; ++z) std::memset(cells + (z * ny + s) * nx, kUnknown, nx);
-    } else {
-      for (std::size_t r = 0; r < ny * nz; ++r) cells[r * nx + s] = kUnknown;
-    }
+    const std::size_t base = ta[(first + k) % storage_dims_[axis]];
+    for (const std::size_t c : tc)
+      for (const std::size_t b : tb) cells[base + b + c] = kUnknown;
   }
 }
 
@@ -431,9 +467,9 @@ Expected<bool> OccupancyMap::slide_to(const Eigen::Vector3d& center) {
   } else {
     for (int a = 0; a < 3; ++a) {
       if (s[a] > 0) {
-        reset_slab(a, mod(origin_cell_[a], dims_[a]), s[a]);
+        reset_slab(a, mod(origin_cell_[a], storage_dims_[a]), s[a]);
       } else if (s[a] < 0) {
-        reset_slab(a, mod(static_cast<long long>(origin_cell_[a]) + dims_[a] + s[a], dims_[a]), -s[a]);
+        reset_slab(a, mod(static_cast<long long>(origin_cell_[a]) + dims_[a] + s[a], storage_dims_[a]), -s[a]);
       }
     }
   }
@@ -474,22 +510,26 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
   pool_x_.resize(static_cast<std::size_t>(ny) * mx);
   pool_xy_.resize(static_cast<std::size_t>(my) * mx);
   pool_xyz_.assign(static_cast<std::size_t>(mz) * my * mx, 0);
-  // Which LRM z-cells each HRM z-plane feeds: [zfirst, zlast].
-  std::size_t l = 0;
+  // Bits are packed a word at a time, branch-free, across row ends (rows are not word aligned).
+  std::size_t wi = 0;
+  unsigned nb = 0;
+  std::uint64_t kw = 0, ow = 0;
   int Z0 = 0;
   for (int z = 0; z < nz; ++z) {
     for (int y = 0; y < ny; ++y) {
       const std::int8_t* src = cells_.data() + wz_[z] + wy_[y];
-      // Unwrap the ring along x: local x → storage wx_[x] = (x + ox) mod nx, two runs.
-      const int ox = static_cast<int>(wx_[0]);
-      const int run1 = nx - ox;
-      for (int x = 0; x < run1; ++x) row_[x] = lut[src[ox + x] + 128];
-      for (int x = run1; x < nx; ++x) row_[x] = lut[src[x - run1] + 128];
-      // Pack bits.
-      for (int x = 0; x < nx; ++x, ++l) {
-        const std::uint8_t st = row_[x];
-        if (st != 1) set_bit(out.known, l);
-        if (st == 2) set_bit(out.occupied, l);
+      for (int x = 0; x < nx; ++x) {
+        const std::uint8_t st = lut[src[wx_[x]] + 128];
+        row_[x] = st;
+        kw |= static_cast<std::uint64_t>(st != 1) << nb;
+        ow |= static_cast<std::uint64_t>(st == 2) << nb;
+        if (++nb == 64) {
+          out.known[wi] = kw;
+          out.occupied[wi] = ow;
+          ++wi;
+          kw = ow = 0;
+          nb = 0;
+        }
       }
       std::uint8_t* px_row = pool_x_.data() + static_cast<std::size_t>(y) * mx;
       for (int X = 0; X < mx; ++X) px_row[X] = pool(row_.data(), px.lo[X], px.hi[X], 1, px.partial[X]);
@@ -504,6 +544,10 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
       std::uint8_t* dst = pool_xyz_.data() + static_cast<std::size_t>(Z) * my * mx;
       for (std::size_t i = 0; i < pool_xy_.size(); ++i) dst[i] = std::max(dst[i], pool_xy_[i]);
     }
+  }
+  if (nb != 0) {
+    out.known[wi] = kw;
+    out.occupied[wi] = ow;
   }
   const std::size_t nl = pool_xyz_.size();
   out.lrm_occupied.assign(words_for(nl), 0);

@@ -54,6 +54,12 @@ struct OccupancyOptions {
   double range_cap_m = 40.0;    ///< Returns farther than this are no-return rays [m], (0, 1000].
   double min_range_m = 0.0;     ///< Returns nearer than this are ignored entirely (self-hits) [m], [0, range_cap).
   bool clear_no_return = true;  ///< No-return rays clear free space up to range_cap_m.
+  /// Faster, approximate clearing when > 0 [cells], [0, 1000]: each ray is traversed from its end
+  /// back towards the sensor and stops after this many consecutive cells that other rays already
+  /// cleared in this scan (rays share the cells near the sensor). Cells it leaves out keep their
+  /// previous value, so the error is only ever "less free" (unknown or occupied cells cleared later),
+  /// never a false free cell. 0: exact Amanatides–Woo on every ray.
+  int ray_early_stop_cells = 0;
   /// slide_to() moves the window only when the requested centre is farther than this (Chebyshev,
   /// [m], [0, 100]) from the window's centre; 0 recentres whenever the centre cell changes.
   double recenter_distance_m = 0.0;
@@ -61,7 +67,7 @@ struct OccupancyOptions {
 
   /// Keys: window_size [m] ([x, y, z]), resolution, lrm_resolution [m], log_odds_hit, log_odds_miss,
   /// log_odds_min, log_odds_max, occupied_threshold, free_threshold, range_cap, min_range [m],
-  /// clear_no_return, recenter_distance [m]. Checks the cross-field relations too.
+  /// clear_no_return, ray_early_stop_cells, recenter_distance [m]. Checks the cross-field relations too.
   Status load(const ConfigNode& node);
   /// The ranges and relations documented above; messages name the field.
   Status validate() const;
@@ -170,7 +176,7 @@ class OccupancyMap {
 
   /// The whole window: HRM bits and the max-pooled LRM. O(cells).
   OccupancySnapshot snapshot() const;
-  /// Same into `out`, reusing its buffers (no allocation once warm).
+  /// Same into `out`, reusing its bit buffers (only small per-axis pooling tables are allocated).
   void snapshot(OccupancySnapshot& out) const;
   /// dual_map_from_snapshot(snapshot(), vehicle, options).
   Expected<DualMap> to_dual_map(const VehicleConfig& vehicle, const OccupancyPlanningOptions& options = {}) const;
@@ -183,7 +189,8 @@ class OccupancyMap {
     return wz_[local.z()] + wy_[local.y()] + wx_[local.x()];
   }
   bool local_cell(const Eigen::Vector3d& p, Eigen::Vector3i& local) const;
-  void cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, bool ends_in_hit, ScanInsertStats& st);
+  void cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, bool skip_first, bool skip_last, bool early_stop,
+                ScanInsertStats& st);
   void reset_slab(int axis, int first_storage, int count);
 
   OccupancyOptions opt_;
@@ -192,9 +199,16 @@ class OccupancyMap {
   Eigen::Vector3i origin_cell_ = Eigen::Vector3i::Zero();  // world lattice index of local (0,0,0)
   TimeNs stamp_ = 0;
   std::int8_t q_hit_ = 0, q_miss_ = 0, q_min_ = 0, q_max_ = 0, q_occ_ = 0, q_free_ = 0;
-  std::vector<std::int8_t> cells_;         // ring-buffer storage, kUnknown = -128
-  std::vector<std::uint64_t> touched_;     // per-scan scratch: cell already updated in this scan
-  std::vector<std::size_t> wx_, wy_, wz_;  // local index → storage offset along each axis
+  // Storage: a ring buffer over storage_dims_ (dims_ rounded up to multiples of 4) cells per axis;
+  // world cell g lives at storage coordinate g mod storage_dims_. Cells are laid out in 4×4×4 bricks
+  // of 64 bytes (one cache line), so a ray touches ~4× fewer lines; a brick's 64 "touched" flags are
+  // one word. Storage cells outside the window are always unknown.
+  Eigen::Vector3i storage_dims_ = Eigen::Vector3i::Zero();
+  std::vector<std::int8_t> cells_;         // kUnknown = -128
+  std::vector<std::uint64_t> touched_;     // per-scan scratch, one word per brick: cell already updated
+  std::vector<std::uint64_t> hit_;         // per-scan scratch, one word per brick: cell updated as a hit
+  std::vector<std::size_t> sx_, sy_, sz_;  // storage coordinate → offset contribution, per axis
+  std::vector<std::size_t> wx_, wy_, wz_;  // window-local index → offset contribution, per axis
   PointCloud world_buf_;
   // snapshot() scratch (so a warm snapshot(out) does not allocate; snapshot() is therefore not safe
   // to call from two threads at once on the same map).
