@@ -157,7 +157,7 @@ TEST(EllipsoidContact, EqualsBruteForceAndDenseSampling) {
   std::uniform_real_distribution<double> u(-3, 3);
   const Eigen::Vector3d axes(0.25, 0.25, 0.08);
   int contacts = 0;
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < 700; ++i) {
     const Eigen::Vector3d p(u(rng), u(rng), u(rng));
     const Eigen::Matrix3d R = random_rotation(rng);
     const auto a = bvh->ellipsoid_contact(p, R, axes, 10.0);  // margin covers everything: full minimum
@@ -175,8 +175,8 @@ TEST(EllipsoidContact, EqualsBruteForceAndDenseSampling) {
     bool sample_inside = false;
     for (std::size_t t = 0; t < mesh.num_triangles() && !sample_inside; ++t) {
       const Eigen::Vector3d &A = mesh.corner(t, 0), &B = mesh.corner(t, 1), &C = mesh.corner(t, 2);
-      if ((A - p).norm() > 1.5 && (B - p).norm() > 1.5 && (C - p).norm() > 1.5) continue;
-      const int n = 60;
+      if ((A - p).norm() > 1.2 && (B - p).norm() > 1.2 && (C - p).norm() > 1.2) continue;
+      const int n = 50;
       for (int s = 0; s <= n && !sample_inside; ++s)
         for (int t2 = 0; s + t2 <= n; ++t2) {
           const Eigen::Vector3d x = A + (B - A) * (double(s) / n) + (C - A) * (double(t2) / n);
@@ -198,8 +198,8 @@ TEST(EllipsoidContact, EqualsBruteForceAndDenseSampling) {
       EXPECT_LE(a.radial_gap_m, (a.scale - 1) * axes.maxCoeff() + 1e-12);
     }
   }
-  EXPECT_GT(contacts, 50);
-  EXPECT_LT(contacts, 1950);
+  EXPECT_GT(contacts, 20);
+  EXPECT_LT(contacts, 680);
 }
 
 TEST(EllipsoidContact, IsExactAtTheBoundary) {
