@@ -80,6 +80,22 @@ void BM_RaycastOffice(benchmark::State& state) {
 }
 BENCHMARK(BM_RaycastOffice)->Arg(40)->Arg(1000);
 
+// Ray throughput against the BVH leaf size (max triangles per leaf), range 40 m.
+void BM_RaycastOfficeLeafSize(benchmark::State& state) {
+  tn::sim::BvhOptions o;
+  o.max_leaf_triangles = static_cast<int>(state.range(0));
+  const auto b = *tn::sim::MeshBvh::build(office_mesh(), o);
+  const auto& rays = office_rays();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Ray& r = rays[i++ & (rays.size() - 1)];
+    auto h = b.raycast(r.o, r.d, 40.0);
+    benchmark::DoNotOptimize(h);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_RaycastOfficeLeafSize)->Arg(1)->Arg(2)->Arg(4)->Arg(8);
+
 void BM_LidarScanOffice(benchmark::State& state) {
   const auto& b = office_bvh();
   tn::sim::Lidar lidar;
