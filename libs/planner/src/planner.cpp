@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "line_seed.hpp"
+#include "pipeline.hpp"
 #include "segments.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/log.hpp"
@@ -12,8 +13,15 @@
 namespace tn::planner {
 
 using Eigen::Vector3d;
+using internal::append_samples;
+using internal::Context;
+using internal::polyline_length;
+using internal::solve_r3;
+using internal::solve_se3;
 using internal::LineSeed;
+using internal::Se3Block;
 using internal::Segment;
+using internal::StageTimer;
 
 const char* to_string(Method m) {
   switch (m) {
@@ -32,24 +40,13 @@ Expected<Method> parse_method(const std::string& text) {
 }
 
 // ---------------------------------------------------------------------------------------------
-namespace {
+namespace internal {
 
-/// Accumulates the wall time of a stage into a timing map on destruction.
-class StageTimer {
- public:
-  StageTimer(std::map<std::string, double>& t, const char* key) : t_(t), key_(key) {}
-  ~StageTimer() { t_[key_] += sw_.elapsed_s(); }
-
- private:
-  std::map<std::string, double>& t_;
-  const char* key_;
-  Stopwatch sw_;
-};
 
 optim::HPolytope to_h(const corridor::Polytope& p) { return optim::HPolytope{p.A, p.b}; }
 
 /// Drops consecutive near-duplicate points.
-std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol = 1e-3) {
+std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol) {
   std::vector<Vector3d> out;
   for (const auto& p : pts) {
     if (out.empty() || (p - out.back()).norm() > tol) out.push_back(p);
@@ -57,7 +54,7 @@ std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol = 1e-3
   return out;
 }
 
-}  // namespace
+}  // namespace internal
 
 // ---------------------------------------------------------------------------------------------
 struct Planner::Impl {
@@ -69,38 +66,8 @@ Planner::Planner(const VehicleConfig& vehicle, const PlannerOptions& options)
     : vehicle_(vehicle), options_(options), impl_(std::make_unique<Impl>(options)) {}
 Planner::~Planner() = default;
 
-namespace {
+namespace internal {
 
-/// Everything one plan() call needs, so the helpers below stay short.
-struct Context {
-  const map::DualMap& maps;
-  const VehicleConfig& vehicle;
-  const PlannerOptions& opts;
-  PlanResult& result;
-  double body_clearance = 0;  // r + verifier margin: a sphere this big must be free for R3
-  double point_margin = 0;    // verifier margin + corridor margin
-  double end_clearance = 0;   // r + point_margin + the optimisers' soft margin + 2 cm
-
-  /// True if a sphere of radius r + margin at p touches no obstacle point (and p is in bounds).
-  bool sphere_free(const Vector3d& p) const {
-    return maps.bounds.contains(p) && !maps.points.any_within(p, body_clearance);
-  }
-  /// A joint between an SE(3) block and an R3 chunk: clear of every point by r + all margins.
-  bool end_free(const Vector3d& p) const {
-    return maps.bounds.contains(p) && !maps.points.any_within(p, end_clearance);
-  }
-  bool leg_free(const Vector3d& a, const Vector3d& b) const {
-    const double step = 0.5 * maps.hrm.resolution();
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
-    for (int i = 0; i <= n; ++i) {
-      if (!sphere_free(a + (b - a) * (static_cast<double>(i) / n))) return false;
-    }
-    return true;
-  }
-  double nominal_speed() const {
-    return opts.nominal_speed_mps > 0 ? opts.nominal_speed_mps : 0.5 * vehicle.v_max_mps;
-  }
-};
 
 /// Greedy shortcut of `path` with sphere-clear straight legs no longer than max_leg_m.
 std::vector<Vector3d> shortcut(const Context& ctx, const std::vector<Vector3d>& path) {
@@ -170,11 +137,6 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
   return r.traj;
 }
 
-struct Se3Block {
-  traj::Trajectory traj;
-  traj::State head, tail;
-  int q_begin = 0, q_end = 0;  // indices into the HRS path
-};
 
 /// Point-seed corridors along path[from..to] so that consecutive ones overlap: each next seed is
 /// the farthest waypoint still inside the current polytope.
@@ -205,7 +167,7 @@ Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int t
 
 /// SE(3) sub-problem around the HRS path q. On success the block's ends are waypoints of q that are
 /// free for the sphere (so R3 pieces can join there).
-double polyline_length(const std::vector<Vector3d>& pts, std::size_t from = 0, std::size_t to = SIZE_MAX) {
+double polyline_length(const std::vector<Vector3d>& pts, std::size_t from, std::size_t to) {
   double len = 0;
   to = std::min(to, pts.size());
   for (std::size_t i = from + 1; i < to; ++i) len += (pts[i] - pts[i - 1]).norm();
@@ -402,7 +364,7 @@ void append_samples(const traj::Trajectory& g, double t0, double t1, double step
   for (int i = 1; i < n; ++i) out.push_back(g.position(t0 + (t1 - t0) * i / n));
 }
 
-}  // namespace
+}  // namespace internal
 
 PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, const traj::State& goal) {
   Stopwatch total;
@@ -415,6 +377,11 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   ctx.body_clearance = vehicle_.radius_m + options_.verify.safety_margin_m;
   ctx.end_clearance = vehicle_.radius_m + ctx.point_margin +
                       std::max(options_.optim_se3.corridor_margin_m, options_.optim_r3.corridor_margin_m) + 0.02;
+  if (options_.method != Method::kMr) {
+    internal::plan_baseline(options_.method, ctx, impl_->mr, start, goal);
+    result.planning_time_s = total.elapsed_s();
+    return result;
+  }
   auto fail = [&](const std::string& why) {
     result.ok = false;
     result.reason = why;

@@ -1,0 +1,89 @@
+#pragma once
+// Building blocks of the planning pipeline shared by the MR-search planner (planner.cpp) and the
+// baselines (baselines.cpp). Internal to libs/planner.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "tn/core/clock.hpp"
+#include "tn/planner/planner.hpp"
+
+namespace tn::planner::internal {
+
+using Eigen::Vector3d;
+
+/// Accumulates the wall time of a stage into a timing map on destruction.
+class StageTimer {
+ public:
+  StageTimer(std::map<std::string, double>& t, const char* key) : t_(t), key_(key) {}
+  ~StageTimer() { t_[key_] += sw_.elapsed_s(); }
+
+ private:
+  std::map<std::string, double>& t_;
+  const char* key_;
+  Stopwatch sw_;
+};
+
+/// Everything one plan() call needs, so the helpers below stay short.
+struct Context {
+  const map::DualMap& maps;
+  const VehicleConfig& vehicle;
+  const PlannerOptions& opts;
+  PlanResult& result;
+  double body_clearance = 0;  // r + verifier margin: a sphere this big must be free for R3
+  double point_margin = 0;    // verifier margin + corridor margin
+  double end_clearance = 0;   // r + point_margin + the optimisers' soft margin + 2 cm
+
+  /// True if a sphere of radius r + margin at p touches no obstacle point (and p is in bounds).
+  bool sphere_free(const Vector3d& p) const {
+    return maps.bounds.contains(p) && !maps.points.any_within(p, body_clearance);
+  }
+  /// A joint between an SE(3) block and an R3 chunk: clear of every point by r + all margins.
+  bool end_free(const Vector3d& p) const {
+    return maps.bounds.contains(p) && !maps.points.any_within(p, end_clearance);
+  }
+  bool leg_free(const Vector3d& a, const Vector3d& b) const {
+    const double step = 0.5 * maps.hrm.resolution();
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    for (int i = 0; i <= n; ++i) {
+      if (!sphere_free(a + (b - a) * (static_cast<double>(i) / n))) return false;
+    }
+    return true;
+  }
+  double nominal_speed() const {
+    return opts.nominal_speed_mps > 0 ? opts.nominal_speed_mps : 0.5 * vehicle.v_max_mps;
+  }
+};
+
+struct Se3Block {
+  traj::Trajectory traj;
+  traj::State head, tail;
+  int q_begin = 0, q_end = 0;  // indices into the HRS path
+};
+
+/// Drops consecutive near-duplicate points.
+std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol = 1e-3);
+/// Greedy shortcut of `path` with sphere-clear straight legs no longer than max_leg_m.
+std::vector<Vector3d> shortcut(const Context& ctx, const std::vector<Vector3d>& path);
+/// R3 sub-problem along a polyline with both boundary states fixed.
+Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& raw_path, const traj::State& head,
+                                    const traj::State& tail);
+/// Corridor options for SE(3) corridors (obstacle points as balls of the verifier + corridor margin).
+corridor::CorridorOptions se3_corridor_options(const Context& ctx);
+/// Point-seed corridors along q[from..to], consecutive ones overlapping.
+Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int to, std::vector<corridor::Polytope>& out);
+double polyline_length(const std::vector<Vector3d>& pts, std::size_t from = 0, std::size_t to = SIZE_MAX);
+/// SE(3) sub-problem around an HRS path (see planner.hpp, step 3).
+Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, double run_before, double run_after);
+/// Samples of the global trajectory between two times every ~step metres (ends excluded).
+void append_samples(const traj::Trajectory& g, double t0, double t1, double step, std::vector<Vector3d>& out);
+
+/// The baselines (baselines.cpp): `ctx.result` is filled like Planner::plan fills it.
+void plan_baseline(Method method, Context& ctx, search::MrSearch& mr, const traj::State& start,
+                   const traj::State& goal);
+
+}  // namespace tn::planner::internal
