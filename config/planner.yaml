@@ -4,10 +4,10 @@ method: mr                # mr | han | r3
 segment_pad: 0.5          # [m] padding of colliding runs into LRM-free space
 line_seed_range: 0.0      # [m] d_c of the line seed; 0 -> 2 r
 min_line_seed: 0.6        # [m] shortest line seed
-corridor_margin: 0.01     # [m] corridor planes keep verify.safety_margin + this from every obstacle point
+corridor_margin: 0.0       # [m] corridor planes keep verify.safety_margin + this from every obstacle point
 nominal_speed: 0.0        # [m/s] initial-guess speed; 0 -> v_max / 2
 max_leg: 3.0              # [m] longest straight leg of an R3 corridor chain
-run_up_accel: 4.0         # [m/s^2] SE(3) speed cap v^2 <= 2 a d from the room before/after a gap
+run_up_accel: 4.0         # [m/s^2] SE(3) end-speed reference v^2 = 2 a d from the room before/after a gap
 se3_approach: 0.8         # [m] path kept in an SE(3) block on each side of a narrow place
 timeout: 60.0             # [s] safety net for one plan
 lqmt:
@@ -27,6 +27,6 @@ verify:
   safety_margin: 0.04     # [m] >= covering radius of the obstacle cloud (5 cm sampling -> 3.75 cm)
 optim_se3:
   default_pieces_per_corridor: 2   # first attempt; the planner retries with 3 and 1
-  weights: {free_end: 10}          # pull of the free end states towards the path's direction
+  weights: {free_end: 10, time: 128}  # free_end: pull of the free end states towards the path's direction; time: [1/s]
 optim_r3:
   default_pieces_per_corridor: 2

@@ -296,14 +296,14 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   prob.kind = traj::PieceKind::kSE3;
   prob.head.p = q[qb];
   prob.tail.p = q[qe];
-  // Through the gap no faster than the neighbouring R3 pieces can reach and shed with a gentle
-  // acceleration over the room they have (v² = 2·a·d), so the free end states stay joinable.
+  // The free end states are pulled towards a speed the neighbouring R3 pieces can reach and shed
+  // with a gentle acceleration over the room they have (v² = 2·a·d), so they stay joinable; the
+  // physical speed limit stays the vehicle's.
   const double a_run = ctx.opts.run_up_accel_mps2;
   const double run_b = run_before + polyline_length(q, 0, static_cast<std::size_t>(qb) + 1);
   const double run_a = run_after + polyline_length(q, static_cast<std::size_t>(qe));
-  prob.v_max = std::min({prob.v_max, std::sqrt(2 * a_run * run_b), std::sqrt(2 * a_run * run_a)});
-  prob.v_max = std::max(prob.v_max, 0.5);
-  const double v_nom = std::min(ctx.nominal_speed(), 0.8 * prob.v_max);
+  const double v_cap = std::max(0.5, std::min(std::sqrt(2 * a_run * run_b), std::sqrt(2 * a_run * run_a)));
+  const double v_nom = std::min(ctx.nominal_speed(), v_cap);
   const Vector3d dh = (q[std::min(qb + 1, n - 1)] - q[std::max(qb - 1, 0)]);
   const Vector3d dt = (q[std::min(qe + 1, n - 1)] - q[std::max(qe - 1, 0)]);
   prob.head.v = dh.norm() > 1e-9 ? Vector3d(dh.normalized() * v_nom) : Vector3d::Zero();

@@ -56,7 +56,7 @@ struct PlannerOptions {
   double corridor_margin_m = 0.01;  ///< Corridor planes keep verifier margin + this from every point [m], [0, 0.2].
   double nominal_speed_mps = 0.0;   ///< Initial-guess speed [m/s]; 0 → v_max / 2. [0, 30].
   double se3_approach_m = 0.8;      ///< Path kept in the SE(3) block on each side of a narrow place [m], [0, 5].
-  double run_up_accel_mps2 = 4.0;   ///< SE(3) speed cap: v² ≤ 2·this·(room before/after) [m/s²], (0, 100].
+  double run_up_accel_mps2 = 4.0;   ///< SE(3) end-speed reference: v² = 2·this·(room before/after) [m/s²], (0, 100].
   double max_leg_m = 3.0;           ///< Longest straight leg of an R3 corridor chain [m], (0, 20].
   double timeout_s = 60.0;          ///< Whole-plan safety-net time limit [s], (0, 3600].
   bool bounds_set = false;          ///< Map bounds from config (`bounds: {min, max}`) instead of the cloud's box.

@@ -1,0 +1,219 @@
+#pragma once
+// Receding-horizon planning around tn::planner::Planner (the paper's online loop, Ren, Liang et al.,
+// ICRA 2023, Sec. V): the tn-planner daemon's logic, free of any transport.
+//
+// The RecedingPlanner holds the mission (waypoints), the newest planning map (a DualMap rebuilt
+// from an occupancy snapshot, unknown = occupied), the latest vehicle state, and the COMMITTED
+// trajectory (the last one published, with its start time on the tn clock). Each step(now):
+//   * decides whether to (re)plan — no plan yet; the committed plan became unsafe in the newest map
+//     (checked at once in set_map); the vehicle travelled `replan_distance_m` since the last plan's
+//     start; the committed plan is older than `max_plan_age_s`; an intermediate waypoint was passed;
+//     a retry after a failure;
+//   * picks the start state: the committed trajectory's state at now + expected planning latency
+//     (continuous in p, v, a, j with what the tracker flies), or — for the first plan — the vehicle's
+//     odometry position at rest (hover);
+//   * picks the local goal: on the straight way to the current waypoint, at most `horizon_m` from the
+//     start, clipped to the map window and pulled back (and sideways, within goal_search_radius_m)
+//     until the body sphere there lies in KNOWN free space (LRM + HRM free after inflation, no
+//     obstacle or frontier point within r + verifier margin + cell covering radius + goal_clearance_m);
+//   * calls Planner::plan with the goal at REST (v = a = j = 0): every committed plan ends stopped in
+//     known free space, so a vehicle that receives no newer plan stops safely;
+//   * on success the new plan replaces the committed one from its start time on (stitching); on
+//     failure the committed plan is kept, the next try is after retry_period_s with a local goal
+//     nearer by failure_shrink (reset after a success), and the outcome says why.
+// Not thread-safe: one owner thread (the daemon's planning thread).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tn/core/clock.hpp"
+#include "tn/core/config.hpp"
+#include "tn/core/status.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/map/dual_map.hpp"
+#include "tn/map/occupancy.hpp"
+#include "tn/planner/planner.hpp"
+#include "tn/trajectory/trajectory.hpp"
+
+namespace tn::planner {
+
+/// A mission: waypoints to fly through in order (config/missions/*.yaml, or the tn/mission topic).
+///
+///   name: maze3                 # optional, for logs
+///   id: 1                       # optional, [0, 2^53]; a new id replaces a running mission
+///   speed_limit: 3.0            # optional [m/s], (0, 30]; lower than the vehicle's v_max
+///   waypoint_radius: 0.5        # optional [m], (0, 10]: an intermediate waypoint counts as passed
+///   goal_radius: 0.3            # optional [m], (0, 10]: the last waypoint counts as reached
+///   waypoints:                  # at least one; world ENU [m]
+///     - {p: [4.0, 0.0, 1.5]}
+///     - {p: [14.0, 0.0, 1.5]}
+struct Mission {
+  std::string name;
+  std::uint64_t id = 1;
+  std::vector<Eigen::Vector3d> waypoints;  ///< [m] world ENU; the last one is the goal.
+  double speed_limit_mps = 0.0;            ///< [m/s]; 0: the vehicle's v_max. (0, 30] when set.
+  double waypoint_radius_m = 0.5;          ///< [m], (0, 10].
+  double goal_radius_m = 0.3;              ///< [m], (0, 10].
+
+  /// Reads the keys above; waypoint errors name file, line and field ("waypoints[1].p").
+  Status load(const ConfigNode& node);
+  /// At least one finite waypoint, radii and limit in range.
+  Status validate(const std::string& where = "mission") const;
+};
+
+/// Loads, validates and rejects unknown keys; errors name the file, line and field.
+Expected<Mission> load_mission(const std::string& path);
+/// Same from YAML text; `name` stands for the file in messages.
+Expected<Mission> parse_mission(const std::string& yaml, const std::string& name);
+
+struct RecedingOptions {
+  double horizon_m = 15.0;           ///< Local goal at most this far from the start [m], (0, 100] (paper: 15 m).
+  double replan_distance_m = 1.0;    ///< Replan after the vehicle moved this far since the last plan [m], (0, 100].
+  double planning_latency_s = 0.05;  ///< Expected planning latency on the tn clock [s], [0, 5].
+  /// Adapt the expected latency: max(planning_latency_s, latency_factor · EMA of the reported latencies).
+  bool adapt_latency = true;
+  double latency_factor = 1.5;     ///< [-], [1, 10].
+  double max_latency_s = 0.5;      ///< Cap of the adapted latency [s], [planning_latency_s, 5].
+  double max_plan_age_s = 1.0;     ///< Replan at least this often while flying a mission [s]; 0 = never. [0, 60].
+  double retry_period_s = 0.25;    ///< After a failed plan, wait this long [s], [0, 10].
+  double failure_shrink = 0.6;     ///< After a failure the local goal reach is scaled by this [-], (0, 1].
+  double min_reach_fraction = 0.1; ///< The shrinking stops at this fraction of the horizon [-], (0, 1].
+  double goal_step_m = 0.1;        ///< Pull-back step of the local goal along the way [m], [0.01, 2].
+  double goal_search_radius_m = 1.0;  ///< Sideways search around each pull-back point [m], [0, 5].
+  double goal_clearance_m = 0.05;  ///< Extra clearance of the local goal [m], [0, 2].
+  double min_goal_distance_m = 0.3;  ///< A local goal nearer than this to the start is no progress [m], [0, 10].
+  double window_margin_m = 0.3;    ///< The local goal keeps r + this from the map window's faces [m], [0, 5].
+  double stop_speed_mps = 0.3;     ///< Goal reached only below this speed [m/s], (0, 10].
+  bool frontier_points = true;     ///< OccupancyPlanningOptions::frontier_points of the planning map.
+
+  /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
+  /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
+  /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin [m],
+  /// stop_speed [m/s], frontier_points.
+  Status load(const ConfigNode& node);
+};
+
+enum class RecedingState {
+  kIdle,         ///< No mission (or no map yet).
+  kFlying,       ///< A committed plan towards the current waypoint exists.
+  kFailed,       ///< The last attempt failed (the committed plan, if any, is kept).
+  kGoalReached,  ///< The last waypoint was reached at low speed.
+};
+const char* to_string(RecedingState s);
+
+/// Why a plan was attempted.
+enum class ReplanTrigger { kNone, kFirst, kUnsafe, kDistance, kAge, kWaypoint, kRetry, kMission };
+const char* to_string(ReplanTrigger t);
+
+/// What one step() did.
+struct RecedingOutcome {
+  bool attempted = false;  ///< plan() was called this step.
+  bool ok = false;         ///< A new verified plan was committed (publish it).
+  ReplanTrigger trigger = ReplanTrigger::kNone;
+  std::uint64_t plan_id = 0;  ///< Counter of attempts (ids of published plans increase).
+  TimeNs start_time_ns = 0;   ///< tn clock time of t = 0 of `traj`.
+  traj::Trajectory traj;      ///< The committed plan (ok only); ends at rest.
+  traj::State start, goal;    ///< Boundary states given to the planner.
+  std::string reason;         ///< Why it failed (or why nothing was attempted: "no map", ...).
+  PlanResult result;          ///< The planner's report (stage times, segment decisions).
+  double wall_time_s = 0.0;   ///< Wall time of this step (goal search + plan) [s].
+};
+
+class RecedingPlanner {
+ public:
+  /// Checks the options; a mission speed limit later rebuilds the inner Planner.
+  static Expected<std::unique_ptr<RecedingPlanner>> create(const VehicleConfig& vehicle, const PlannerOptions& planner,
+                                                           const RecedingOptions& options);
+  ~RecedingPlanner();
+
+  /// A new mission: waypoint 0 becomes current; the committed plan (if any) is kept until replaced.
+  Status set_mission(const Mission& mission);
+  /// The planning map from a snapshot (dual_map_from_snapshot with the planner's inflation). Checks
+  /// the rest of the committed plan (from `now` on) against the new map; if it became unsafe the next
+  /// step() replans at once. Fails (keeping the old map) on an invalid snapshot.
+  Status set_map(const map::OccupancySnapshot& snapshot, TimeNs now);
+  /// Same with a ready DualMap (tests, offline use).
+  void set_map(map::DualMap maps, TimeNs now);
+  /// The vehicle's latest state estimate (position and velocity are used).
+  void set_vehicle_state(const traj::State& state, TimeNs stamp);
+  /// Adopts a trajectory as committed (e.g. the last one on tn/trajectory after a restart).
+  void set_committed(traj::Trajectory traj, TimeNs start_time_ns, std::uint64_t plan_id);
+  /// Feeds back how long (tn clock) the last plan took from step() to publication, for adapt_latency.
+  void report_latency(double latency_s);
+
+  /// The trigger step(now) would act on (kNone: nothing to do).
+  ReplanTrigger due(TimeNs now) const;
+  /// Replans when due(now) says so.
+  RecedingOutcome step(TimeNs now);
+
+  /// The local goal on the way from `from` to the current waypoint within `reach_m`, in known free
+  /// space; fails when there is no map, no mission or no admissible point.
+  Expected<Eigen::Vector3d> local_goal(const Eigen::Vector3d& from, double reach_m) const;
+  /// The body sphere at p lies in known free space of the current map (see the header comment).
+  bool admissible_goal(const Eigen::Vector3d& p) const;
+  /// The committed trajectory's state at tn time t (its end state past the end, rest before start).
+  std::optional<traj::State> committed_state(TimeNs t) const;
+
+  RecedingState state() const { return state_; }
+  bool has_map() const { return maps_.has_value(); }
+  bool has_committed() const { return !committed_.empty(); }
+  const traj::Trajectory& committed() const { return committed_; }
+  TimeNs committed_start_ns() const { return committed_start_ns_; }
+  std::uint64_t committed_plan_id() const { return committed_id_; }
+  bool committed_unsafe() const { return unsafe_; }
+  const std::string& unsafe_reason() const { return unsafe_reason_; }
+  std::size_t waypoint_index() const { return waypoint_; }
+  const Mission& mission() const { return mission_; }
+  double expected_latency_s() const;
+  const RecedingOptions& options() const { return opt_; }
+  const map::DualMap* maps() const { return maps_ ? &*maps_ : nullptr; }
+  double last_map_build_s() const { return map_build_s_; }
+  double last_safety_check_s() const { return safety_check_s_; }
+  std::uint64_t attempts() const { return attempts_; }
+  std::uint64_t successes() const { return successes_; }
+
+ private:
+  RecedingPlanner(const VehicleConfig& vehicle, const PlannerOptions& planner, const RecedingOptions& options);
+  void check_committed(TimeNs now);
+  void update_waypoint();
+
+  VehicleConfig vehicle_;         // as given
+  VehicleConfig plan_vehicle_;    // with the mission's speed limit
+  PlannerOptions planner_opt_;
+  RecedingOptions opt_;
+  std::unique_ptr<Planner> planner_;
+  Mission mission_;
+  bool has_mission_ = false;
+  std::size_t waypoint_ = 0;
+  bool waypoint_advanced_ = false;
+  bool mission_new_ = false;
+  std::optional<map::DualMap> maps_;
+  double map_build_s_ = 0.0, safety_check_s_ = 0.0;
+  bool have_state_ = false;
+  traj::State vehicle_state_;
+  TimeNs vehicle_stamp_ = 0;
+  traj::Trajectory committed_;
+  TimeNs committed_start_ns_ = 0;
+  std::uint64_t committed_id_ = 0;
+  Eigen::Vector3d committed_goal_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_plan_from_ = Eigen::Vector3d::Zero();  // vehicle position when the last plan started
+  TimeNs last_plan_ns_ = 0;
+  bool unsafe_ = false;
+  std::string unsafe_reason_;
+  bool failed_ = false;
+  TimeNs last_failure_ns_ = 0;
+  double reach_scale_ = 1.0;
+  double latency_ema_s_ = -1.0;
+  std::uint64_t attempts_ = 0, successes_ = 0;
+  RecedingState state_ = RecedingState::kIdle;
+};
+
+/// The part of `traj` from global time t0 on, re-parameterised to start at 0 (coefficients shifted
+/// exactly; the piece containing t0 is cut). Empty when t0 ≥ duration.
+traj::Trajectory trajectory_tail(const traj::Trajectory& traj, double t0);
+
+}  // namespace tn::planner
