@@ -116,25 +116,29 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
     }
   }
   // Initial waypoints: the legs' vertices, and evenly spaced points inside legs split into pieces.
-  const int k = std::max(1, ctx.opts.optim_r3.default_pieces_per_corridor);
+  // Pieces per leg: the configured count, then one more, then one fewer (a short leg that must
+  // absorb a fast SE(3) end state may need more freedom, a long easy one fewer).
+  const int k0 = std::max(1, ctx.opts.optim_r3.default_pieces_per_corridor);
   const std::size_t nlegs = legs.size() - 1;
-  prob.pieces_per_corridor.assign(nlegs, k);
-  prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(nlegs * k - 1));
-  Eigen::Index col = 0;
-  for (std::size_t i = 0; i < nlegs; ++i) {
-    for (int j = 1; j <= k; ++j) {
-      if (i + 1 == nlegs && j == k) break;
-      prob.initial_waypoints.col(col++) = legs[i] + (legs[i + 1] - legs[i]) * (static_cast<double>(j) / k);
+  std::string why;
+  for (const int k : {k0, k0 + 1, std::max(1, k0 - 1)}) {
+    prob.pieces_per_corridor.assign(nlegs, k);
+    prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(nlegs * k - 1));
+    Eigen::Index col = 0;
+    for (std::size_t i = 0; i < nlegs; ++i) {
+      for (int j = 1; j <= k; ++j) {
+        if (i + 1 == nlegs && j == k) break;
+        prob.initial_waypoints.col(col++) = legs[i] + (legs[i + 1] - legs[i]) * (static_cast<double>(j) / k);
+      }
     }
-  }
-  StageTimer t(ctx.result.timing_s, "r3");
-  optim::OptimResult r = optim::optimize(prob, ctx.opts.optim_r3);
-  if (!r.status.ok()) return r.status.with_context("R3 optimisation");
-  if (!r.summary.feasible) {
+    StageTimer t(ctx.result.timing_s, "r3");
+    optim::OptimResult r = optim::optimize(prob, ctx.opts.optim_r3);
+    if (!r.status.ok()) return r.status.with_context("R3 optimisation");
+    if (r.summary.feasible) return r.traj;
     ctx.result.rejected = r.traj;  // diagnostics only
-    return Error(ErrorCode::kFailed, "R3 optimisation infeasible: ", r.summary.brief());
+    why += str(why.empty() ? "" : "; ", k, " piece(s) per leg: infeasible: ", r.summary.brief());
   }
-  return r.traj;
+  return Error(ErrorCode::kFailed, "R3 optimisation: ", why);
 }
 
 
