@@ -456,6 +456,23 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       const Vector3d next = si + 1 < segments.size() ? segments[si + 1].s : goal.p;
       const double run_after = (next - seg.e).norm();
       auto block = solve_se3(ctx, dec->path, run_before, run_after);
+      // The line seed's length decides where P1 and P3 sit; other lengths give other corridors.
+      for (const double len : {0.4, 0.9}) {
+        if (block || len == options_.min_line_seed_m) continue;
+        PlannerOptions alt = options_;
+        alt.min_line_seed_m = len;
+        Context alt_ctx{maps, vehicle_, alt, result};
+        alt_ctx.point_margin = ctx.point_margin;
+        alt_ctx.body_clearance = ctx.body_clearance;
+        alt_ctx.end_clearance = ctx.end_clearance;
+        auto retry = solve_se3(alt_ctx, dec->path, run_before, run_after);
+        if (retry) {
+          block = std::move(retry);
+        } else {
+          block = Status(block.status().code(), block.status().message() + "; with a " + str(len) +
+                                                    " m line seed: " + retry.status().message());
+        }
+      }
       if (block) {
         rep.decision = "SE3";
         const auto& q = dec->path;

@@ -89,11 +89,16 @@ struct RecedingOptions {
   double window_margin_m = 0.3;    ///< The local goal keeps r + this from the map window's faces [m], [0, 5].
   double stop_speed_mps = 0.3;     ///< Goal reached only below this speed [m/s], (0, 10].
   bool frontier_points = true;     ///< OccupancyPlanningOptions::frontier_points of the planning map.
+  /// Raise the planner's verifier margin (and with it the corridor margin) to at least the HRM
+  /// cell's covering radius h·√3/2: the map's obstacle points are cell centres, so only then is a
+  /// verified plan clear of every occupied CELL. Off by default: with h = 0.08 it costs 3 cm per
+  /// side in a gap, and cell quantisation can already make a 0.36 m gap look 0.28 m wide.
+  bool verify_cell_margin = false;
 
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin [m],
-  /// stop_speed [m/s], frontier_points.
+  /// stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 

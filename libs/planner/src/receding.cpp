@@ -1,0 +1,436 @@
+#include "tn/planner/receding.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "tn/core/log.hpp"
+#include "tn/verify/verify.hpp"
+
+namespace tn::planner {
+
+// ---------------------------------------------------------------------------------------------
+// Mission
+
+Status Mission::load(const ConfigNode& node) {
+  TN_RETURN_IF_ERROR(node.get("name", name));
+  if (node.has("id")) {
+    double id_d = static_cast<double>(id);
+    TN_RETURN_IF_ERROR(node.get("id", id_d, Range::Closed(0, 9007199254740992.0), ""));
+    if (id_d != std::floor(id_d)) return InvalidArgument(node.where("id"), ": id must be a whole number");
+    id = static_cast<std::uint64_t>(id_d);
+  }
+  if (node.has("speed_limit"))
+    TN_RETURN_IF_ERROR(node.get("speed_limit", speed_limit_mps, Range::OpenClosed(0, 30), "m/s"));
+  TN_RETURN_IF_ERROR(node.get("waypoint_radius", waypoint_radius_m, Range::OpenClosed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(node.get("goal_radius", goal_radius_m, Range::OpenClosed(0, 10), "m"));
+  if (!node.has("waypoints")) return InvalidArgument(node.where(), ": waypoints is missing (at least one is needed)");
+  auto seq = node.sequence("waypoints");
+  if (!seq) return seq.status();
+  if (seq->empty()) return InvalidArgument(node.where("waypoints"), ": waypoints is empty (at least one is needed)");
+  waypoints.clear();
+  for (const ConfigNode& w : *seq) {
+    if (!w.has("p"))
+      return InvalidArgument(w.where(), ": ", w.prefix(), ".p is missing (write - {p: [x, y, z]} in metres, ENU)");
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    TN_RETURN_IF_ERROR(w.get("p", p, Range::Closed(-1e6, 1e6), "m"));
+    waypoints.push_back(p);
+  }
+  return Status::Ok();
+}
+
+Status Mission::validate(const std::string& where) const {
+  if (waypoints.empty()) return InvalidArgument(where, ": waypoints is empty (at least one is needed)");
+  for (std::size_t i = 0; i < waypoints.size(); ++i)
+    if (!waypoints[i].allFinite() || waypoints[i].cwiseAbs().maxCoeff() > 1e6)
+      return InvalidArgument(where, ": waypoints[", i, "] = (", waypoints[i].transpose(), ") is not finite or beyond 1e6 m");
+  if (!(speed_limit_mps >= 0 && speed_limit_mps <= 30))
+    return InvalidArgument(where, ": speed_limit = ", speed_limit_mps, " is outside (0, 30] m/s");
+  if (!(waypoint_radius_m > 0 && waypoint_radius_m <= 10))
+    return InvalidArgument(where, ": waypoint_radius = ", waypoint_radius_m, " is outside (0, 10] m");
+  if (!(goal_radius_m > 0 && goal_radius_m <= 10))
+    return InvalidArgument(where, ": goal_radius = ", goal_radius_m, " is outside (0, 10] m");
+  return Status::Ok();
+}
+
+namespace {
+Expected<Mission> mission_from(Expected<ConfigNode> root) {
+  if (!root) return root.status();
+  Mission m;
+  TN_RETURN_IF_ERROR(m.load(*root));
+  TN_RETURN_IF_ERROR(root->finish());
+  TN_RETURN_IF_ERROR(m.validate(root->file()));
+  return m;
+}
+}  // namespace
+
+Expected<Mission> load_mission(const std::string& path) { return mission_from(ConfigNode::load_file(path)); }
+
+Expected<Mission> parse_mission(const std::string& yaml, const std::string& name) {
+  return mission_from(ConfigNode::parse(yaml, name));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Options
+
+Status RecedingOptions::load(const ConfigNode& n) {
+  TN_RETURN_IF_ERROR(n.get("horizon", horizon_m, Range::OpenClosed(0, 100), "m"));
+  TN_RETURN_IF_ERROR(n.get("replan_distance", replan_distance_m, Range::OpenClosed(0, 100), "m"));
+  TN_RETURN_IF_ERROR(n.get("planning_latency", planning_latency_s, Range::Closed(0, 5), "s"));
+  TN_RETURN_IF_ERROR(n.get("adapt_latency", adapt_latency));
+  TN_RETURN_IF_ERROR(n.get("latency_factor", latency_factor, Range::Closed(1, 10), ""));
+  TN_RETURN_IF_ERROR(n.get("max_latency", max_latency_s, Range::Closed(0, 5), "s"));
+  TN_RETURN_IF_ERROR(n.get("max_plan_age", max_plan_age_s, Range::Closed(0, 60), "s"));
+  TN_RETURN_IF_ERROR(n.get("retry_period", retry_period_s, Range::Closed(0, 10), "s"));
+  TN_RETURN_IF_ERROR(n.get("failure_shrink", failure_shrink, Range::OpenClosed(0, 1), ""));
+  TN_RETURN_IF_ERROR(n.get("min_reach_fraction", min_reach_fraction, Range::OpenClosed(0, 1), ""));
+  TN_RETURN_IF_ERROR(n.get("goal_step", goal_step_m, Range::Closed(0.01, 2), "m"));
+  TN_RETURN_IF_ERROR(n.get("goal_search_radius", goal_search_radius_m, Range::Closed(0, 5), "m"));
+  TN_RETURN_IF_ERROR(n.get("goal_clearance", goal_clearance_m, Range::Closed(0, 2), "m"));
+  TN_RETURN_IF_ERROR(n.get("min_goal_distance", min_goal_distance_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("window_margin", window_margin_m, Range::Closed(0, 5), "m"));
+  TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
+  TN_RETURN_IF_ERROR(n.get("frontier_points", frontier_points));
+  TN_RETURN_IF_ERROR(n.get("verify_cell_margin", verify_cell_margin));
+  if (max_latency_s < planning_latency_s)
+    return InvalidArgument(n.where("max_latency"), ": max_latency = ", max_latency_s,
+                           " s is below planning_latency = ", planning_latency_s, " s");
+  return Status::Ok();
+}
+
+const char* to_string(RecedingState s) {
+  switch (s) {
+    case RecedingState::kIdle: return "idle";
+    case RecedingState::kFlying: return "flying";
+    case RecedingState::kFailed: return "failed";
+    case RecedingState::kGoalReached: return "goal_reached";
+  }
+  return "?";
+}
+
+const char* to_string(ReplanTrigger t) {
+  switch (t) {
+    case ReplanTrigger::kNone: return "none";
+    case ReplanTrigger::kFirst: return "first";
+    case ReplanTrigger::kUnsafe: return "unsafe";
+    case ReplanTrigger::kDistance: return "distance";
+    case ReplanTrigger::kAge: return "age";
+    case ReplanTrigger::kWaypoint: return "waypoint";
+    case ReplanTrigger::kRetry: return "retry";
+    case ReplanTrigger::kMission: return "mission";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Trajectory tail
+
+namespace {
+// Coefficients of q(τ) = p(τ + t0): q_m = Σ_{k ≥ m} c_k · C(k, m) · t0^(k − m).
+traj::Coeffs shift_coeffs(const traj::Coeffs& c, double t0) {
+  traj::Coeffs q = traj::Coeffs::Zero();
+  double binom[traj::kNumCoeffs][traj::kNumCoeffs] = {};
+  for (int k = 0; k < traj::kNumCoeffs; ++k) {
+    binom[k][0] = 1.0;
+    for (int m = 1; m <= k; ++m) binom[k][m] = binom[k - 1][m - 1] + (m <= k - 1 ? binom[k - 1][m] : 0.0);
+  }
+  double pw[traj::kNumCoeffs];
+  pw[0] = 1.0;
+  for (int i = 1; i < traj::kNumCoeffs; ++i) pw[i] = pw[i - 1] * t0;
+  for (int m = 0; m < traj::kNumCoeffs; ++m)
+    for (int k = m; k < traj::kNumCoeffs; ++k) q.col(m) += c.col(k) * (binom[k][m] * pw[k - m]);
+  return q;
+}
+}  // namespace
+
+traj::Trajectory trajectory_tail(const traj::Trajectory& traj, double t0) {
+  constexpr double kMinPiece = 1e-6;  // [s] shorter remainders are dropped (the verifier wants > 0)
+  traj::Trajectory out;
+  if (traj.empty() || !(t0 < traj.duration() - kMinPiece)) return out;
+  double t = std::max(0.0, t0);
+  for (const traj::Piece& p : traj.pieces()) {
+    if (t >= p.duration - kMinPiece) {
+      t -= p.duration;
+      if (t < 0) t = 0;
+      continue;
+    }
+    if (t > 0) {
+      traj::Piece cut = p;
+      cut.coeffs = shift_coeffs(p.coeffs, t);
+      cut.duration = p.duration - t;
+      out.append(cut);
+      t = 0;
+    } else {
+      out.append(p);
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// RecedingPlanner
+
+RecedingPlanner::RecedingPlanner(const VehicleConfig& vehicle, const PlannerOptions& planner,
+                                 const RecedingOptions& options)
+    : vehicle_(vehicle), plan_vehicle_(vehicle), planner_opt_(planner), opt_(options) {
+  if (opt_.verify_cell_margin) {
+    const double h = planner_opt_.map.hrm_resolution_m > 0 ? planner_opt_.map.hrm_resolution_m : vehicle.half_height_m;
+    planner_opt_.verify.safety_margin_m = std::max(planner_opt_.verify.safety_margin_m, map::snapshot_covering_radius(h));
+  }
+  planner_ = std::make_unique<Planner>(plan_vehicle_, planner_opt_);
+}
+
+RecedingPlanner::~RecedingPlanner() = default;
+
+Expected<std::unique_ptr<RecedingPlanner>> RecedingPlanner::create(const VehicleConfig& vehicle,
+                                                                   const PlannerOptions& planner,
+                                                                   const RecedingOptions& options) {
+  TN_RETURN_IF_ERROR(vehicle.validate());
+  if (!(options.horizon_m > 0) || !(options.replan_distance_m > 0) || !(options.goal_step_m > 0) ||
+      !(options.failure_shrink > 0 && options.failure_shrink <= 1) || !(options.min_reach_fraction > 0) ||
+      options.planning_latency_s < 0 || options.max_latency_s < options.planning_latency_s ||
+      options.latency_factor < 1)
+    return InvalidArgument("receding planner options: horizon, replan_distance, goal_step must be > 0, "
+                           "failure_shrink and min_reach_fraction in (0, 1], 0 <= planning_latency <= max_latency, "
+                           "latency_factor >= 1");
+  return std::unique_ptr<RecedingPlanner>(new RecedingPlanner(vehicle, planner, options));
+}
+
+Status RecedingPlanner::set_mission(const Mission& mission) {
+  TN_RETURN_IF_ERROR(mission.validate(mission.name.empty() ? "mission" : "mission '" + mission.name + "'"));
+  const double v_max =
+      mission.speed_limit_mps > 0 ? std::min(vehicle_.v_max_mps, mission.speed_limit_mps) : vehicle_.v_max_mps;
+  if (v_max != plan_vehicle_.v_max_mps) {
+    plan_vehicle_.v_max_mps = v_max;
+    planner_ = std::make_unique<Planner>(plan_vehicle_, planner_opt_);
+  }
+  mission_ = mission;
+  has_mission_ = true;
+  waypoint_ = 0;
+  waypoint_advanced_ = false;
+  mission_new_ = true;
+  failed_ = false;
+  reach_scale_ = 1.0;
+  state_ = RecedingState::kIdle;
+  if (have_state_) update_waypoint();
+  return Status::Ok();
+}
+
+Status RecedingPlanner::set_map(const map::OccupancySnapshot& snapshot, TimeNs now) {
+  map::OccupancyPlanningOptions po;
+  po.dual = planner_opt_.map;
+  po.frontier_points = opt_.frontier_points;
+  auto m = map::dual_map_from_snapshot(snapshot, plan_vehicle_, po);
+  if (!m) return m.status();
+  map_build_s_ = m->build_time_s;
+  set_map(std::move(*m), now);
+  return Status::Ok();
+}
+
+void RecedingPlanner::set_map(map::DualMap maps, TimeNs now) {
+  maps_ = std::move(maps);
+  check_committed(now);
+}
+
+void RecedingPlanner::check_committed(TimeNs now) {
+  safety_check_s_ = 0.0;
+  if (committed_.empty() || !maps_) return;
+  const Stopwatch sw;
+  const double t0 = ns_to_s(now - committed_start_ns_);
+  const traj::Trajectory tail = trajectory_tail(committed_, t0);
+  verify::VerifierOptions vo = planner_opt_.verify;
+  vo.check_limits = false;  // verified at planning time; only the geometry can change with the map
+  vo.stop_at_first_violation = true;
+  if (tail.empty()) {
+    // Finished: the vehicle rests at the end point; is that still clear?
+    const Eigen::Vector3d end = committed_.position(committed_.duration());
+    if (maps_->points.any_within(end, plan_vehicle_.radius_m + vo.safety_margin_m)) {
+      unsafe_ = true;
+      unsafe_reason_ = str("the committed plan's end point (", end.transpose(), ") is no longer clear");
+    }
+  } else {
+    const verify::VerifyReport rep = verify::verify(tail, maps_->points, plan_vehicle_, vo);
+    if (!rep.ok) {
+      unsafe_ = true;
+      unsafe_reason_ = str("committed plan ", committed_id_, " unsafe in the new map: ", rep.summary());
+    }
+  }
+  safety_check_s_ = sw.elapsed_s();
+}
+
+void RecedingPlanner::set_vehicle_state(const traj::State& state, TimeNs stamp) {
+  vehicle_state_ = state;
+  vehicle_stamp_ = stamp;
+  have_state_ = true;
+  update_waypoint();
+}
+
+void RecedingPlanner::set_committed(traj::Trajectory traj, TimeNs start_time_ns, std::uint64_t plan_id) {
+  committed_ = std::move(traj);
+  committed_start_ns_ = start_time_ns;
+  committed_id_ = plan_id;
+  attempts_ = std::max(attempts_, plan_id);
+  committed_goal_ = committed_.empty() ? Eigen::Vector3d::Zero() : committed_.position(committed_.duration());
+  unsafe_ = false;
+  unsafe_reason_.clear();
+}
+
+void RecedingPlanner::report_latency(double latency_s) {
+  if (!std::isfinite(latency_s) || latency_s < 0) return;
+  latency_ema_s_ = latency_ema_s_ < 0 ? latency_s : 0.8 * latency_ema_s_ + 0.2 * latency_s;
+}
+
+double RecedingPlanner::expected_latency_s() const {
+  if (!opt_.adapt_latency || latency_ema_s_ < 0) return opt_.planning_latency_s;
+  return std::clamp(opt_.latency_factor * latency_ema_s_, opt_.planning_latency_s, opt_.max_latency_s);
+}
+
+void RecedingPlanner::update_waypoint() {
+  if (!has_mission_ || !have_state_) return;
+  const bool last = waypoint_ + 1 >= mission_.waypoints.size();
+  const double d = (vehicle_state_.p - mission_.waypoints[waypoint_]).norm();
+  if (!last && d < mission_.waypoint_radius_m) {
+    ++waypoint_;
+    waypoint_advanced_ = true;
+    log::info("receding: waypoint ", waypoint_ - 1, " passed; heading for waypoint ", waypoint_, " (",
+              mission_.waypoints[waypoint_].transpose(), ")");
+  } else if (last && d < mission_.goal_radius_m && vehicle_state_.v.norm() < opt_.stop_speed_mps) {
+    state_ = RecedingState::kGoalReached;
+  }
+}
+
+std::optional<traj::State> RecedingPlanner::committed_state(TimeNs t) const {
+  if (committed_.empty()) return std::nullopt;
+  return committed_.state(ns_to_s(t - committed_start_ns_));
+}
+
+ReplanTrigger RecedingPlanner::due(TimeNs now) const {
+  if (!has_mission_ || !maps_) return ReplanTrigger::kNone;
+  if (state_ == RecedingState::kGoalReached && !mission_new_) return ReplanTrigger::kNone;
+  if (committed_.empty() && !have_state_) return ReplanTrigger::kNone;  // first plan needs odometry
+  if (failed_ && ns_to_s(now - last_failure_ns_) < opt_.retry_period_s) return ReplanTrigger::kNone;
+  if (committed_.empty()) return failed_ ? ReplanTrigger::kRetry : ReplanTrigger::kFirst;
+  if (mission_new_) return ReplanTrigger::kMission;
+  if (unsafe_) return ReplanTrigger::kUnsafe;
+  if (waypoint_advanced_) return ReplanTrigger::kWaypoint;
+  if (failed_) return ReplanTrigger::kRetry;
+  // A committed plan that already ends at the current waypoint needs no refresh while it is safe.
+  if ((committed_goal_ - mission_.waypoints[waypoint_]).norm() < 1e-6) return ReplanTrigger::kNone;
+  if (have_state_ && (vehicle_state_.p - last_plan_from_).norm() >= opt_.replan_distance_m)
+    return ReplanTrigger::kDistance;
+  if (opt_.max_plan_age_s > 0 && ns_to_s(now - last_plan_ns_) >= opt_.max_plan_age_s) return ReplanTrigger::kAge;
+  return ReplanTrigger::kNone;
+}
+
+bool RecedingPlanner::admissible_goal(const Eigen::Vector3d& p) const {
+  if (!maps_ || !p.allFinite()) return false;
+  const double r = plan_vehicle_.radius_m;
+  const map::Aabb inner = maps_->bounds.expanded(-(r + opt_.window_margin_m));
+  if (inner.empty() || !inner.contains(p)) return false;
+  if (maps_->lrm.occupied(p) || maps_->hrm.occupied(p)) return false;
+  const double clearance = r + planner_opt_.verify.safety_margin_m +
+                           map::snapshot_covering_radius(maps_->hrm_raw.resolution()) + opt_.goal_clearance_m;
+  return !maps_->points.any_within(p, clearance);
+}
+
+Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& from, double reach_m) const {
+  if (!maps_) return Error(ErrorCode::kFailed, "no map yet");
+  if (!has_mission_) return Error(ErrorCode::kFailed, "no mission");
+  const Eigen::Vector3d wp = mission_.waypoints[waypoint_];
+  const Eigen::Vector3d d = wp - from;
+  const double dist = d.norm();
+  if (dist <= reach_m && admissible_goal(wp)) return wp;
+  if (dist < 1e-9) return Error(ErrorCode::kFailed, "waypoint ", waypoint_, " is not in known free space");
+  const Eigen::Vector3d dir = d / dist;
+  // Orthonormal sideways basis (u, w) ⊥ dir; u horizontal where possible.
+  Eigen::Vector3d u = dir.cross(Eigen::Vector3d::UnitZ());
+  if (u.norm() < 1e-6) u = dir.cross(Eigen::Vector3d::UnitX());
+  u.normalize();
+  const Eigen::Vector3d w = dir.cross(u).normalized();
+  const double ring_step = std::max(opt_.goal_step_m, 0.15);
+  const double s_max = std::min(reach_m, dist);
+  for (double s = s_max; s >= opt_.min_goal_distance_m - 1e-9; s -= opt_.goal_step_m) {
+    const Eigen::Vector3d c = from + s * dir;
+    if (admissible_goal(c)) return c;
+    for (double rho = ring_step; rho <= opt_.goal_search_radius_m + 1e-9; rho += ring_step) {
+      const int n = std::max(6, static_cast<int>(std::ceil(2 * M_PI * rho / ring_step)));
+      for (int k = 0; k < n; ++k) {
+        const double ang = 2 * M_PI * k / n;
+        const Eigen::Vector3d q = c + rho * (std::cos(ang) * u + std::sin(ang) * w);
+        if (admissible_goal(q)) return q;
+      }
+    }
+  }
+  return Error(ErrorCode::kFailed, "no known free space for a local goal on the way to waypoint ", waypoint_, " (",
+               wp.transpose(), ") within ", s_max, " m of (", from.transpose(), ")");
+}
+
+RecedingOutcome RecedingPlanner::step(TimeNs now) {
+  RecedingOutcome out;
+  out.trigger = due(now);
+  if (out.trigger == ReplanTrigger::kNone) {
+    if (!has_mission_) out.reason = "no mission";
+    else if (!maps_) out.reason = "no map yet";
+    else if (committed_.empty() && !have_state_) out.reason = "no odometry yet";
+    return out;
+  }
+  const Stopwatch sw;
+  out.attempted = true;
+  out.plan_id = ++attempts_;
+  mission_new_ = false;
+  waypoint_advanced_ = false;
+  out.start_time_ns = now + s_to_ns(expected_latency_s());
+  if (committed_.empty()) {
+    out.start = traj::State{};  // first plan: from the vehicle's position at rest (hover)
+    out.start.p = vehicle_state_.p;
+  } else {
+    out.start = *committed_state(out.start_time_ns);
+  }
+  auto fail = [&](std::string why) {
+    out.ok = false;
+    out.reason = std::move(why);
+    failed_ = true;
+    last_failure_ns_ = now;
+    reach_scale_ = std::max(opt_.min_reach_fraction, reach_scale_ * opt_.failure_shrink);
+    state_ = RecedingState::kFailed;
+    out.wall_time_s = sw.elapsed_s();
+    return out;
+  };
+  const double reach = opt_.horizon_m * reach_scale_;
+  auto goal = local_goal(out.start.p, reach);
+  if (!goal) return fail(goal.status().message());
+  out.goal = traj::State{};
+  out.goal.p = *goal;  // at rest: v = a = j = 0
+  if ((out.goal.p - out.start.p).norm() < opt_.min_goal_distance_m) {
+    const bool at_final = waypoint_ + 1 >= mission_.waypoints.size() &&
+                          (out.start.p - mission_.waypoints.back()).norm() < mission_.goal_radius_m;
+    if (!at_final)
+      return fail(str("local goal (", out.goal.p.transpose(), ") is only ", (out.goal.p - out.start.p).norm(),
+                      " m from the start: no progress possible in the known free space"));
+    // Already stopping at the goal: nothing to plan.
+    out.attempted = false;
+    out.reason = "at the goal";
+    failed_ = false;
+    return out;
+  }
+  out.result = planner_->plan(*maps_, out.start, out.goal);
+  if (!out.result.ok) return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason);
+  out.ok = true;
+  out.traj = out.result.traj;
+  committed_ = out.traj;
+  committed_start_ns_ = out.start_time_ns;
+  committed_id_ = out.plan_id;
+  committed_goal_ = out.goal.p;
+  last_plan_from_ = have_state_ ? vehicle_state_.p : out.start.p;
+  last_plan_ns_ = now;
+  unsafe_ = false;
+  unsafe_reason_.clear();
+  failed_ = false;
+  reach_scale_ = 1.0;
+  ++successes_;
+  state_ = RecedingState::kFlying;
+  out.wall_time_s = sw.elapsed_s();
+  return out;
+}
+
+}  // namespace tn::planner
