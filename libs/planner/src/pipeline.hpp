@@ -65,6 +65,8 @@ struct Se3Block {
   int q_begin = 0, q_end = 0;  // indices into the HRS path
 };
 
+/// The polyline resampled so that consecutive points are at most `step` apart (vertices kept).
+std::vector<Vector3d> densify(const std::vector<Vector3d>& pts, double step);
 /// Drops consecutive near-duplicate points.
 std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol = 1e-3);
 /// Greedy shortcut of `path` with sphere-clear straight legs no longer than max_leg_m.

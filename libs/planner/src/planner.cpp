@@ -46,6 +46,16 @@ namespace internal {
 optim::HPolytope to_h(const corridor::Polytope& p) { return optim::HPolytope{p.A, p.b}; }
 
 /// Drops consecutive near-duplicate points.
+std::vector<Vector3d> densify(const std::vector<Vector3d>& pts, double step) {
+  std::vector<Vector3d> out;
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+    const int n = std::max(1, static_cast<int>(std::ceil((pts[i + 1] - pts[i]).norm() / step)));
+    for (int k = 0; k < n; ++k) out.push_back(pts[i] + (pts[i + 1] - pts[i]) * (static_cast<double>(k) / n));
+  }
+  if (!pts.empty()) out.push_back(pts.back());
+  return out;
+}
+
 std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol) {
   std::vector<Vector3d> out;
   for (const auto& p : pts) {
@@ -455,7 +465,10 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       const double run_before = polyline_length(chunks.back());
       const Vector3d next = si + 1 < segments.size() ? segments[si + 1].s : goal.p;
       const double run_after = (next - seg.e).norm();
-      auto block = solve_se3(ctx, dec->path, run_before, run_after);
+      // The HRS path resampled at a quarter HRM cell, so that a thin wall's hole holds several
+      // waypoints (the line seed needs at least two narrow ones).
+      const std::vector<Vector3d> qd = internal::densify(dec->path, 0.25 * maps.hrm.resolution());
+      auto block = solve_se3(ctx, qd, run_before, run_after);
       // The line seed's length decides where P1 and P3 sit; other lengths give other corridors.
       for (const double len : {0.4, 0.9}) {
         if (block || len == options_.min_line_seed_m) continue;
@@ -465,7 +478,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
         alt_ctx.point_margin = ctx.point_margin;
         alt_ctx.body_clearance = ctx.body_clearance;
         alt_ctx.end_clearance = ctx.end_clearance;
-        auto retry = solve_se3(alt_ctx, dec->path, run_before, run_after);
+        auto retry = solve_se3(alt_ctx, qd, run_before, run_after);
         if (retry) {
           block = std::move(retry);
         } else {
@@ -475,7 +488,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       }
       if (block) {
         rep.decision = "SE3";
-        const auto& q = dec->path;
+        const auto& q = qd;
         chunks.back().insert(chunks.back().end(), q.begin(), q.begin() + block->q_begin + 1);
         chunks.emplace_back(q.begin() + block->q_end, q.end());
         blocks.push_back(std::move(*block));
