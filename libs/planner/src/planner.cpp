@@ -520,6 +520,9 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   for (std::size_t c = 0; c < chunks.size(); ++c) {
     const traj::State head = c == 0 ? start : blocks[c - 1].tail;
     const traj::State tail = c == blocks.size() ? goal : blocks[c].head;
+    log::debug("R3 chunk ", c, ": head v (", head.v.transpose(), ") a (", head.a.transpose(), ") j (",
+               head.j.transpose(), "), tail v (", tail.v.transpose(), ") a (", tail.a.transpose(), ") j (",
+               tail.j.transpose(), "), ", chunks[c].size(), " path points");
     auto r3 = solve_r3(ctx, chunks[c], head, tail);
     if (!r3) return fail(str("R3 sub-problem ", c, ": ", r3.status().message()));
     out.append(*r3);
