@@ -5,3 +5,4 @@ tn_add_gtest(test_planner_acceptance SOURCES test_planner.cpp DEPS tn::planner t
 target_compile_definitions(test_planner_acceptance PRIVATE TN_ACCEPTANCE=1)
 tn_add_gtest(test_plan_cli SOURCES test_plan_cli.cpp DEPS tn::core tn::map LABELS integration TIMEOUT 300)
 add_dependencies(test_plan_cli tn)
+tn_add_gtest(test_receding SOURCES test_receding.cpp DEPS tn::planner tn::map LABELS planner TIMEOUT 600)

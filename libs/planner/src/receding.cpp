@@ -43,7 +43,8 @@ Status Mission::validate(const std::string& where) const {
   if (waypoints.empty()) return InvalidArgument(where, ": waypoints is empty (at least one is needed)");
   for (std::size_t i = 0; i < waypoints.size(); ++i)
     if (!waypoints[i].allFinite() || waypoints[i].cwiseAbs().maxCoeff() > 1e6)
-      return InvalidArgument(where, ": waypoints[", i, "] = (", waypoints[i].transpose(), ") is not finite or beyond 1e6 m");
+      return InvalidArgument(where, ": waypoints[", i, "] = (", waypoints[i].transpose(),
+                             ") is not finite or beyond 1e6 m");
   if (!(speed_limit_mps >= 0 && speed_limit_mps <= 30))
     return InvalidArgument(where, ": speed_limit = ", speed_limit_mps, " is outside (0, 30] m/s");
   if (!(waypoint_radius_m > 0 && waypoint_radius_m <= 10))
@@ -100,24 +101,36 @@ Status RecedingOptions::load(const ConfigNode& n) {
 
 const char* to_string(RecedingState s) {
   switch (s) {
-    case RecedingState::kIdle: return "idle";
-    case RecedingState::kFlying: return "flying";
-    case RecedingState::kFailed: return "failed";
-    case RecedingState::kGoalReached: return "goal_reached";
+    case RecedingState::kIdle:
+      return "idle";
+    case RecedingState::kFlying:
+      return "flying";
+    case RecedingState::kFailed:
+      return "failed";
+    case RecedingState::kGoalReached:
+      return "goal_reached";
   }
   return "?";
 }
 
 const char* to_string(ReplanTrigger t) {
   switch (t) {
-    case ReplanTrigger::kNone: return "none";
-    case ReplanTrigger::kFirst: return "first";
-    case ReplanTrigger::kUnsafe: return "unsafe";
-    case ReplanTrigger::kDistance: return "distance";
-    case ReplanTrigger::kAge: return "age";
-    case ReplanTrigger::kWaypoint: return "waypoint";
-    case ReplanTrigger::kRetry: return "retry";
-    case ReplanTrigger::kMission: return "mission";
+    case ReplanTrigger::kNone:
+      return "none";
+    case ReplanTrigger::kFirst:
+      return "first";
+    case ReplanTrigger::kUnsafe:
+      return "unsafe";
+    case ReplanTrigger::kDistance:
+      return "distance";
+    case ReplanTrigger::kAge:
+      return "age";
+    case ReplanTrigger::kWaypoint:
+      return "waypoint";
+    case ReplanTrigger::kRetry:
+      return "retry";
+    case ReplanTrigger::kMission:
+      return "mission";
   }
   return "?";
 }
@@ -175,7 +188,8 @@ RecedingPlanner::RecedingPlanner(const VehicleConfig& vehicle, const PlannerOpti
     : vehicle_(vehicle), plan_vehicle_(vehicle), planner_opt_(planner), opt_(options) {
   if (opt_.verify_cell_margin) {
     const double h = planner_opt_.map.hrm_resolution_m > 0 ? planner_opt_.map.hrm_resolution_m : vehicle.half_height_m;
-    planner_opt_.verify.safety_margin_m = std::max(planner_opt_.verify.safety_margin_m, map::snapshot_covering_radius(h));
+    planner_opt_.verify.safety_margin_m =
+        std::max(planner_opt_.verify.safety_margin_m, map::snapshot_covering_radius(h));
   }
   planner_ = std::make_unique<Planner>(plan_vehicle_, planner_opt_);
 }
@@ -190,9 +204,10 @@ Expected<std::unique_ptr<RecedingPlanner>> RecedingPlanner::create(const Vehicle
       !(options.failure_shrink > 0 && options.failure_shrink <= 1) || !(options.min_reach_fraction > 0) ||
       options.planning_latency_s < 0 || options.max_latency_s < options.planning_latency_s ||
       options.latency_factor < 1)
-    return InvalidArgument("receding planner options: horizon, replan_distance, goal_step must be > 0, "
-                           "failure_shrink and min_reach_fraction in (0, 1], 0 <= planning_latency <= max_latency, "
-                           "latency_factor >= 1");
+    return InvalidArgument(
+        "receding planner options: horizon, replan_distance, goal_step must be > 0, "
+        "failure_shrink and min_reach_fraction in (0, 1], 0 <= planning_latency <= max_latency, "
+        "latency_factor >= 1");
   return std::unique_ptr<RecedingPlanner>(new RecedingPlanner(vehicle, planner, options));
 }
 
@@ -369,9 +384,12 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   RecedingOutcome out;
   out.trigger = due(now);
   if (out.trigger == ReplanTrigger::kNone) {
-    if (!has_mission_) out.reason = "no mission";
-    else if (!maps_) out.reason = "no map yet";
-    else if (committed_.empty() && !have_state_) out.reason = "no odometry yet";
+    if (!has_mission_)
+      out.reason = "no mission";
+    else if (!maps_)
+      out.reason = "no map yet";
+    else if (committed_.empty() && !have_state_)
+      out.reason = "no odometry yet";
     return out;
   }
   const Stopwatch sw;

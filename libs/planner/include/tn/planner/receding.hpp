@@ -76,19 +76,19 @@ struct RecedingOptions {
   double planning_latency_s = 0.05;  ///< Expected planning latency on the tn clock [s], [0, 5].
   /// Adapt the expected latency: max(planning_latency_s, latency_factor · EMA of the reported latencies).
   bool adapt_latency = true;
-  double latency_factor = 1.5;     ///< [-], [1, 10].
-  double max_latency_s = 0.5;      ///< Cap of the adapted latency [s], [planning_latency_s, 5].
-  double max_plan_age_s = 1.0;     ///< Replan at least this often while flying a mission [s]; 0 = never. [0, 60].
-  double retry_period_s = 0.25;    ///< After a failed plan, wait this long [s], [0, 10].
-  double failure_shrink = 0.6;     ///< After a failure the local goal reach is scaled by this [-], (0, 1].
-  double min_reach_fraction = 0.1; ///< The shrinking stops at this fraction of the horizon [-], (0, 1].
-  double goal_step_m = 0.1;        ///< Pull-back step of the local goal along the way [m], [0.01, 2].
+  double latency_factor = 1.5;        ///< [-], [1, 10].
+  double max_latency_s = 0.5;         ///< Cap of the adapted latency [s], [planning_latency_s, 5].
+  double max_plan_age_s = 1.0;        ///< Replan at least this often while flying a mission [s]; 0 = never. [0, 60].
+  double retry_period_s = 0.25;       ///< After a failed plan, wait this long [s], [0, 10].
+  double failure_shrink = 0.6;        ///< After a failure the local goal reach is scaled by this [-], (0, 1].
+  double min_reach_fraction = 0.1;    ///< The shrinking stops at this fraction of the horizon [-], (0, 1].
+  double goal_step_m = 0.1;           ///< Pull-back step of the local goal along the way [m], [0.01, 2].
   double goal_search_radius_m = 1.0;  ///< Sideways search around each pull-back point [m], [0, 5].
-  double goal_clearance_m = 0.05;  ///< Extra clearance of the local goal [m], [0, 2].
-  double min_goal_distance_m = 0.3;  ///< A local goal nearer than this to the start is no progress [m], [0, 10].
-  double window_margin_m = 0.3;    ///< The local goal keeps r + this from the map window's faces [m], [0, 5].
-  double stop_speed_mps = 0.3;     ///< Goal reached only below this speed [m/s], (0, 10].
-  bool frontier_points = true;     ///< OccupancyPlanningOptions::frontier_points of the planning map.
+  double goal_clearance_m = 0.05;     ///< Extra clearance of the local goal [m], [0, 2].
+  double min_goal_distance_m = 0.3;   ///< A local goal nearer than this to the start is no progress [m], [0, 10].
+  double window_margin_m = 0.3;       ///< The local goal keeps r + this from the map window's faces [m], [0, 5].
+  double stop_speed_mps = 0.3;        ///< Goal reached only below this speed [m/s], (0, 10].
+  bool frontier_points = true;        ///< OccupancyPlanningOptions::frontier_points of the planning map.
   /// Raise the planner's verifier margin (and with it the corridor margin) to at least the HRM
   /// cell's covering radius h·√3/2: the map's obstacle points are cell centres, so only then is a
   /// verified plan clear of every occupied CELL. Off by default: with h = 0.08 it costs 3 cm per
@@ -186,8 +186,8 @@ class RecedingPlanner {
   void check_committed(TimeNs now);
   void update_waypoint();
 
-  VehicleConfig vehicle_;         // as given
-  VehicleConfig plan_vehicle_;    // with the mission's speed limit
+  VehicleConfig vehicle_;       // as given
+  VehicleConfig plan_vehicle_;  // with the mission's speed limit
   PlannerOptions planner_opt_;
   RecedingOptions opt_;
   std::unique_ptr<Planner> planner_;

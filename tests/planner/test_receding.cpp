@@ -1,0 +1,453 @@
+// RecedingPlanner on a synthetic, partially observed world: a closed corridor with one wall that
+// holds a wide opening, mapped by analytic ray casts into a tn::map::OccupancyMap (so the planning
+// map has real unknown space behind the wall and frontier points), then snapshotted.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <random>
+
+#include "tn/core/vehicle.hpp"
+#include "tn/map/occupancy.hpp"
+#include "tn/planner/receding.hpp"
+#include "tn/verify/verify.hpp"
+
+namespace {
+
+using Eigen::Vector3d;
+using tn::TimeNs;
+using tn::planner::Mission;
+using tn::planner::RecedingOptions;
+using tn::planner::RecedingOutcome;
+using tn::planner::RecedingPlanner;
+using tn::planner::ReplanTrigger;
+
+struct Box {
+  Vector3d lo, hi;
+};
+
+/// Corridor x ∈ [-2, 14], y ∈ [-1.5, 1.5], z ∈ [0, 3] (walls 0.1 m thick), crossed at x = 5 by a
+/// wall with a square opening of side `opening` centred at (y, z) = (0, 1.5).
+std::vector<Box> corridor(double opening) {
+  const double t = 0.1, o = opening / 2;
+  std::vector<Box> b = {
+      {{-2.1, -1.6, -0.1}, {14.1, 1.6, 0.0}},  // floor
+      {{-2.1, -1.6, 3.0}, {14.1, 1.6, 3.1}},   // ceiling
+      {{-2.1, -1.6, 0.0}, {14.1, -1.5, 3.0}},  // right
+      {{-2.1, 1.5, 0.0}, {14.1, 1.6, 3.0}},    // left
+      {{-2.1, -1.5, 0.0}, {-2.0, 1.5, 3.0}},   // back
+      {{14.0, -1.5, 0.0}, {14.1, 1.5, 3.0}},   // front
+  };
+  const double x0 = 5.0, x1 = 5.0 + t;
+  b.push_back({{x0, -1.5, 0.0}, {x1, -o, 3.0}});   // wall right of the opening
+  b.push_back({{x0, o, 0.0}, {x1, 1.5, 3.0}});     // left of it
+  b.push_back({{x0, -o, 0.0}, {x1, o, 1.5 - o}});  // below
+  b.push_back({{x0, -o, 1.5 + o}, {x1, o, 3.0}});  // above
+  return b;
+}
+
+/// Distance along the unit ray o + s·d to the first box, +inf if none (slab test).
+double cast(const std::vector<Box>& boxes, const Vector3d& o, const Vector3d& d) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Box& b : boxes) {
+    double t0 = 0, t1 = best;
+    bool hit = true;
+    for (int a = 0; a < 3 && hit; ++a) {
+      if (std::abs(d[a]) < 1e-12) {
+        if (o[a] < b.lo[a] || o[a] > b.hi[a]) hit = false;
+        continue;
+      }
+      double ta = (b.lo[a] - o[a]) / d[a], tb = (b.hi[a] - o[a]) / d[a];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
+      if (t0 > t1) hit = false;
+    }
+    if (hit && t0 < best) best = t0;
+  }
+  return best;
+}
+
+/// `rays` uniformly random (seeded) rays from `origin`, returns at the first box or 25 m out.
+void scan(tn::map::OccupancyMap& map, const std::vector<Box>& boxes, const Vector3d& origin, int rays,
+          std::uint32_t seed, TimeNs stamp) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  tn::map::PointCloud pts;
+  pts.reserve(rays);
+  for (int i = 0; i < rays; ++i) {
+    Vector3d d(n(rng), n(rng), n(rng));
+    d.normalize();
+    const double s = std::min(cast(boxes, origin, d), 25.0);
+    pts.push_back(origin + s * d);
+  }
+  auto st = map.insert_scan(origin, pts, stamp);
+  ASSERT_TRUE(st.ok()) << st.status().message();
+}
+
+struct World {
+  tn::VehicleConfig vehicle;
+  tn::planner::PlannerOptions planner;
+  std::vector<Box> boxes = corridor(1.4);
+  tn::map::OccupancyMap map = *tn::map::OccupancyMap::create([] {
+    tn::map::OccupancyOptions o;
+    o.window_size_m = Vector3d(17, 4, 4);
+    o.range_cap_m = 20;
+    return o;
+  }());
+
+  World() {
+    auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
+    EXPECT_TRUE(v.ok()) << v.status().message();
+    if (v) vehicle = *v;
+    auto p = tn::planner::load_planner_options(std::string(TN_SOURCE_DIR) + "/config/planner.yaml");
+    EXPECT_TRUE(p.ok()) << p.status().message();
+    if (p) planner = *p;
+    // Deterministic race: the opening is wide enough for the sphere, so the LRS decides.
+    planner.search.mode = tn::search::SearchMode::kInterleaved;
+    auto moved = map.slide_to(Vector3d(5.5, 0, 1.5));
+    EXPECT_TRUE(moved.ok());
+    observe_from(Vector3d(1, 0, 1.5), 1);
+  }
+  void observe_from(const Vector3d& origin, std::uint32_t seed) {
+    for (int k = 0; k < 4; ++k) scan(map, boxes, origin, 150000, seed * 10 + k, tn::s_to_ns(k * 0.1));
+  }
+};
+
+RecedingOptions options() {
+  RecedingOptions o;
+  o.adapt_latency = false;  // deterministic start times
+  o.planning_latency_s = 0.1;
+  o.max_plan_age_s = 0;
+  return o;
+}
+
+Mission mission(const Vector3d& goal) {
+  Mission m;
+  m.name = "test";
+  m.waypoints = {goal};
+  return m;
+}
+
+tn::traj::State at_rest(const Vector3d& p) {
+  tn::traj::State s;
+  s.p = p;
+  return s;
+}
+
+void expect_state_near(const tn::traj::State& a, const tn::traj::State& b, double tol, const char* what) {
+  EXPECT_LT((a.p - b.p).norm(), tol) << what << ": p " << a.p.transpose() << " vs " << b.p.transpose();
+  EXPECT_LT((a.v - b.v).norm(), tol) << what << ": v " << a.v.transpose() << " vs " << b.v.transpose();
+  EXPECT_LT((a.a - b.a).norm(), tol) << what << ": a " << a.a.transpose() << " vs " << b.a.transpose();
+}
+
+/// The plan ends at rest with the body sphere in known free cells.
+void expect_ends_at_rest_in_known_free(const tn::traj::Trajectory& t, const tn::map::OccupancySnapshot& snap,
+                                       double radius) {
+  ASSERT_FALSE(t.empty());
+  const tn::traj::State end = t.state(t.duration());
+  EXPECT_LT(end.v.norm(), 1e-6);
+  EXPECT_LT(end.a.norm(), 1e-6);
+  EXPECT_LT(end.j.norm(), 1e-5);
+  const double h = snap.resolution_m;
+  const int n = static_cast<int>(std::ceil(radius / h));
+  for (int dz = -n; dz <= n; ++dz)
+    for (int dy = -n; dy <= n; ++dy)
+      for (int dx = -n; dx <= n; ++dx) {
+        const Vector3d q = end.p + Vector3d(dx, dy, dz) * h;
+        if ((q - end.p).norm() > radius) continue;
+        const Eigen::Vector3i c = ((q - snap.origin) / h).array().floor().cast<int>();
+        ASSERT_EQ(snap.state(c), tn::map::CellState::kFree)
+            << "end point " << end.p.transpose() << ", cell of " << q.transpose() << " is not known free";
+      }
+}
+
+TEST(TrajectoryTail, MatchesTheOriginalAfterTheCut) {
+  tn::traj::Trajectory t;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 3; ++i) {
+    tn::traj::Piece p;
+    p.duration = 0.7 + 0.3 * i;
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < tn::traj::kNumCoeffs; ++k) p.coeffs(a, k) = u(rng);
+    t.append(p);
+  }
+  for (double t0 : {0.0, 0.35, 0.701, 1.2, 2.5}) {  // not at a joint: the random pieces are not continuous
+    const auto tail = tn::planner::trajectory_tail(t, t0);
+    ASSERT_FALSE(tail.empty());
+    EXPECT_NEAR(tail.duration(), t.duration() - t0, 1e-9);
+    for (double tau = 0; tau <= tail.duration(); tau += 0.05)
+      for (int d = 0; d <= 3; ++d)
+        EXPECT_LT((tail.derivative(tau, d) - t.derivative(t0 + tau, d)).norm(), 1e-8) << t0 << " " << tau << " " << d;
+  }
+  EXPECT_TRUE(tn::planner::trajectory_tail(t, t.duration()).empty());
+}
+
+TEST(Receding, FirstPlanStartsAtOdometryAtRestAndEndsAtRestInKnownFreeSpace) {
+  World w;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, options());
+  ASSERT_TRUE(rp.ok()) << rp.status().message();
+  RecedingPlanner& p = **rp;
+  const TimeNs now = tn::s_to_ns(2.0);
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(8, 0, 1.5))).ok());
+  EXPECT_EQ(p.due(now), ReplanTrigger::kNone);  // no map, no odometry
+  const auto snap = w.map.snapshot();
+  ASSERT_TRUE(p.set_map(snap, now).ok());
+  EXPECT_EQ(p.due(now), ReplanTrigger::kNone);  // no odometry yet
+  tn::traj::State odom;
+  odom.p = Vector3d(1.02, -0.03, 1.49);
+  odom.v = Vector3d(0.05, 0, 0);  // a hovering vehicle's small drift: the first plan starts at rest
+  p.set_vehicle_state(odom, now);
+  EXPECT_EQ(p.due(now), ReplanTrigger::kFirst);
+  const RecedingOutcome out = p.step(now);
+  ASSERT_TRUE(out.attempted);
+  ASSERT_TRUE(out.ok) << out.reason;
+  EXPECT_EQ(out.trigger, ReplanTrigger::kFirst);
+  EXPECT_EQ(out.start_time_ns, now + tn::s_to_ns(0.1));
+  expect_state_near(out.traj.state(0), at_rest(odom.p), 1e-6, "first plan start");
+  EXPECT_LT(out.traj.state(0).j.norm(), 1e-5);
+  // The waypoint is within the horizon: it is the goal when admissible, else a point next to it.
+  if (p.admissible_goal(Vector3d(8, 0, 1.5)))
+    EXPECT_LT((out.goal.p - Vector3d(8, 0, 1.5)).norm(), 1e-9);
+  else
+    EXPECT_LT((out.goal.p - Vector3d(8, 0, 1.5)).norm(), 0.5);
+  EXPECT_TRUE(p.admissible_goal(out.goal.p));
+  expect_ends_at_rest_in_known_free(out.traj, snap, w.vehicle.radius_m);
+  EXPECT_TRUE(p.has_committed());
+  EXPECT_EQ(p.committed_plan_id(), out.plan_id);
+  EXPECT_EQ(p.due(now), ReplanTrigger::kNone);  // the plan already ends at the waypoint
+}
+
+TEST(Receding, LocalGoalLiesWithinTheHorizonInKnownFreeSpace) {
+  World w;
+  RecedingOptions o = options();
+  o.horizon_m = 3.0;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  const auto snap = w.map.snapshot();
+  ASSERT_TRUE(p.set_map(snap, 0).ok());
+  // Far beyond the window and the horizon.
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(40, 0, 1.5))).ok());
+  const Vector3d from(1, 0, 1.5);
+  auto g = p.local_goal(from, o.horizon_m);
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  EXPECT_LE((*g - from).norm(), o.horizon_m + 1e-9);
+  EXPECT_GT((*g - from).norm(), 2.5) << "the straight way is free up to the horizon";
+  EXPECT_TRUE(p.admissible_goal(*g));
+  // Behind the wall, out of the LiDAR's view through the opening: pulled back into known free space.
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(6.0, 1.2, 0.4))).ok());
+  auto g2 = p.local_goal(from, 15.0);
+  ASSERT_TRUE(g2.ok()) << g2.status().message();
+  EXPECT_TRUE(p.admissible_goal(*g2));
+  EXPECT_LT((*g2 - from).norm(), (Vector3d(6.0, 1.2, 0.4) - from).norm());
+  const Eigen::Vector3i c = ((*g2 - snap.origin) / snap.resolution_m).array().floor().cast<int>();
+  EXPECT_EQ(snap.state(c), tn::map::CellState::kFree);
+  EXPECT_FALSE(p.admissible_goal(Vector3d(6.0, 1.2, 0.4))) << "that corner is not seen from x = 1";
+  EXPECT_FALSE(p.admissible_goal(Vector3d(5.05, 1.0, 1.5))) << "inside the wall";
+}
+
+TEST(Receding, ReplanStartsFromTheCommittedStateAtNowPlusLatency) {
+  World w;
+  RecedingOptions o = options();
+  o.replan_distance_m = 0.5;
+  o.horizon_m = 5.0;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+  const auto snap = w.map.snapshot();
+  TimeNs now = tn::s_to_ns(1.0);
+  ASSERT_TRUE(p.set_map(snap, now).ok());
+  p.set_vehicle_state(at_rest(Vector3d(1, 0, 1.5)), now);
+  const RecedingOutcome first = p.step(now);
+  ASSERT_TRUE(first.ok) << first.reason;
+  EXPECT_LE((first.goal.p - first.start.p).norm(), 5.0 + 1e-9);
+  const tn::traj::Trajectory old = p.committed();
+  const TimeNs old_start = p.committed_start_ns();
+
+  // Fly the committed plan perfectly until the vehicle moved replan_distance.
+  TimeNs t = now;
+  while ((old.position(tn::ns_to_s(t - old_start)) - Vector3d(1, 0, 1.5)).norm() < 0.5 &&
+         tn::ns_to_s(t - old_start) < old.duration())
+    t += tn::s_to_ns(0.02);
+  ASSERT_LT(tn::ns_to_s(t - old_start), old.duration()) << "the first plan is longer than 0.5 m";
+  p.set_vehicle_state(*p.committed_state(t), t);
+  EXPECT_EQ(p.due(t), ReplanTrigger::kDistance);
+  const RecedingOutcome second = p.step(t);
+  ASSERT_TRUE(second.attempted);
+  ASSERT_TRUE(second.ok) << second.reason;
+  EXPECT_EQ(second.trigger, ReplanTrigger::kDistance);
+  const TimeNs ts = t + tn::s_to_ns(0.1);
+  EXPECT_EQ(second.start_time_ns, ts);
+  const tn::traj::State expected = old.state(tn::ns_to_s(ts - old_start));
+  EXPECT_GT(expected.v.norm(), 0.1) << "the replan starts in motion, not at rest";
+  expect_state_near(second.start, expected, 1e-9, "start state");
+  expect_state_near(second.traj.state(0), expected, 1e-5, "new plan at t = 0");
+  EXPECT_LT((second.traj.state(0).j - expected.j).norm(), 1e-3);
+  expect_ends_at_rest_in_known_free(second.traj, snap, w.vehicle.radius_m);
+  EXPECT_GT(second.plan_id, first.plan_id);
+}
+
+TEST(Receding, EveryPlanEndsAtRestWhileFlyingTheMission) {
+  World w;
+  RecedingOptions o = options();
+  o.replan_distance_m = 1.0;
+  o.horizon_m = 4.0;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  Mission m;
+  m.waypoints = {Vector3d(3.5, 0.3, 1.4), Vector3d(8, 0, 1.5)};
+  ASSERT_TRUE(p.set_mission(m).ok());
+  TimeNs t = 0;
+  auto snap = w.map.snapshot();
+  ASSERT_TRUE(p.set_map(snap, t).ok());
+  p.set_vehicle_state(at_rest(Vector3d(1, 0, 1.5)), t);
+  int plans = 0;
+  for (int i = 0; i < 600 && p.state() != tn::planner::RecedingState::kGoalReached; ++i) {
+    if (i == 100) {  // new view from further along: the map grows
+      w.observe_from(p.committed_state(t)->p, 7);
+      snap = w.map.snapshot();
+      ASSERT_TRUE(p.set_map(snap, t).ok());
+    }
+    const std::optional<tn::traj::State> before = p.committed_state(t + tn::s_to_ns(0.1));
+    const RecedingOutcome out = p.step(t);
+    if (out.attempted) {
+      ASSERT_TRUE(out.ok) << "plan " << out.plan_id << " (" << to_string(out.trigger) << "): " << out.reason;
+      ++plans;
+      expect_ends_at_rest_in_known_free(out.traj, snap, w.vehicle.radius_m);
+      if (before && plans > 1) expect_state_near(out.traj.state(0), *before, 1e-5, "stitch");
+    }
+    t += tn::s_to_ns(0.05);
+    p.set_vehicle_state(*p.committed_state(t), t);
+  }
+  EXPECT_EQ(p.state(), tn::planner::RecedingState::kGoalReached);
+  EXPECT_EQ(p.waypoint_index(), 1u);
+  EXPECT_GE(plans, 3);
+}
+
+TEST(Receding, ObstacleOnTheCommittedPlanTriggersAnImmediateReplan) {
+  World w;
+  RecedingOptions o = options();
+  o.replan_distance_m = 50;  // only the safety check can trigger
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(4.0, 0, 1.5))).ok());
+  TimeNs now = tn::s_to_ns(1.0);
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
+  p.set_vehicle_state(at_rest(Vector3d(1, 0, 1.5)), now);
+  const RecedingOutcome first = p.step(now);
+  ASSERT_TRUE(first.ok) << first.reason;
+
+  // An unchanged map keeps the plan.
+  now += tn::s_to_ns(0.1);
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
+  EXPECT_FALSE(p.committed_unsafe()) << p.unsafe_reason();
+  EXPECT_EQ(p.due(now), ReplanTrigger::kNone);
+
+  // A box appears on the plan ahead of the vehicle and is scanned.
+  const double tm = 0.55 * first.traj.duration();
+  const Vector3d c = first.traj.position(tm);
+  w.boxes.push_back({c - Vector3d(0.15, 0.15, 0.15), c + Vector3d(0.15, 0.15, 0.15)});
+  w.observe_from(Vector3d(1, 0, 1.5), 3);
+  const auto snap = w.map.snapshot();
+  ASSERT_TRUE(p.set_map(snap, now).ok());
+  EXPECT_TRUE(p.committed_unsafe());
+  EXPECT_NE(p.unsafe_reason().find("collision"), std::string::npos) << p.unsafe_reason();
+  EXPECT_EQ(p.due(now), ReplanTrigger::kUnsafe);
+  const RecedingOutcome out = p.step(now);
+  ASSERT_TRUE(out.attempted);
+  EXPECT_EQ(out.trigger, ReplanTrigger::kUnsafe);
+  ASSERT_TRUE(out.ok) << out.reason;
+  EXPECT_FALSE(p.committed_unsafe());
+  const auto* maps = p.maps();
+  ASSERT_NE(maps, nullptr);
+  const auto rep = tn::verify::verify(out.traj, maps->points, w.vehicle, w.planner.verify);
+  EXPECT_TRUE(rep.ok) << rep.summary();
+  expect_ends_at_rest_in_known_free(out.traj, snap, w.vehicle.radius_m);
+}
+
+TEST(Receding, AFailedPlanKeepsTheCommittedOneAndRetriesLater) {
+  World w;
+  RecedingOptions o = options();
+  o.retry_period_s = 0.5;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(4.0, 0, 1.5))).ok());
+  TimeNs now = 0;
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
+  p.set_vehicle_state(at_rest(Vector3d(1, 0, 1.5)), now);
+  ASSERT_TRUE(p.step(now).ok);
+  const tn::traj::Trajectory kept = p.committed();
+  const auto kept_id = p.committed_plan_id();
+  // A new mission whose waypoint lies in unseen space far sideways of a closed wall section: the
+  // map never shows free space there, but the local goal is pulled back... make the map all unknown.
+  auto blank = tn::map::OccupancyMap::create(w.map.options(), Vector3d(5.5, 0, 1.5));
+  ASSERT_TRUE(blank.ok());
+  now += tn::s_to_ns(0.2);
+  ASSERT_TRUE(p.set_map(blank->snapshot(), now).ok());
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(9.0, 0, 1.5))).ok());
+  EXPECT_EQ(p.due(now), ReplanTrigger::kMission);
+  const RecedingOutcome out = p.step(now);
+  ASSERT_TRUE(out.attempted);
+  EXPECT_FALSE(out.ok);
+  EXPECT_NE(out.reason.find("known free"), std::string::npos) << out.reason;
+  EXPECT_EQ(p.state(), tn::planner::RecedingState::kFailed);
+  EXPECT_EQ(p.committed_plan_id(), kept_id);
+  EXPECT_EQ(p.committed().size(), kept.size());
+  EXPECT_EQ(p.due(now + tn::s_to_ns(0.1)), ReplanTrigger::kNone) << "waits retry_period";
+  EXPECT_EQ(p.due(now + tn::s_to_ns(0.6)), ReplanTrigger::kRetry);
+}
+
+TEST(Mission, BadFilesAreRejectedNamingFileLineAndField) {
+  auto ok =
+      tn::planner::parse_mission("waypoints:\n  - {p: [1, 2, 3]}\n  - {p: [4, 5, 6]}\nspeed_limit: 2\n", "m.yaml");
+  ASSERT_TRUE(ok.ok()) << ok.status().message();
+  EXPECT_EQ(ok->waypoints.size(), 2u);
+  EXPECT_DOUBLE_EQ(ok->speed_limit_mps, 2.0);
+
+  auto bad = tn::planner::parse_mission("waypoints:\n  - {p: [1, 2, 3]}\n  - {p: [4, 5]}\n", "bad.yaml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("bad.yaml:3"), std::string::npos) << bad.status().message();
+  EXPECT_NE(bad.status().message().find("waypoints[1].p"), std::string::npos) << bad.status().message();
+
+  auto nan = tn::planner::parse_mission("waypoints:\n  - {p: [1, .nan, 3]}\n", "nan.yaml");
+  ASSERT_FALSE(nan.ok());
+  EXPECT_NE(nan.status().message().find("nan.yaml:2"), std::string::npos) << nan.status().message();
+  EXPECT_NE(nan.status().message().find("waypoints[0].p"), std::string::npos) << nan.status().message();
+
+  auto speed = tn::planner::parse_mission("speed_limit: -1\nwaypoints:\n  - {p: [1, 2, 3]}\n", "s.yaml");
+  ASSERT_FALSE(speed.ok());
+  EXPECT_NE(speed.status().message().find("s.yaml:1"), std::string::npos) << speed.status().message();
+  EXPECT_NE(speed.status().message().find("speed_limit"), std::string::npos) << speed.status().message();
+
+  auto unknown = tn::planner::parse_mission("waypoints:\n  - {p: [1, 2, 3], speed: 2}\n", "u.yaml");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.status().message().find("u.yaml:2"), std::string::npos) << unknown.status().message();
+  EXPECT_NE(unknown.status().message().find("waypoints[0].speed"), std::string::npos) << unknown.status().message();
+
+  auto none = tn::planner::parse_mission("name: x\n", "n.yaml");
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("n.yaml"), std::string::npos);
+  EXPECT_NE(none.status().message().find("waypoints"), std::string::npos) << none.status().message();
+
+  auto missing = tn::planner::load_mission("/nonexistent/mission.yaml");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("/nonexistent/mission.yaml"), std::string::npos);
+}
+
+TEST(Mission, TheRepositoryMissionsLoad) {
+  for (const char* f : {"maze3.yaml", "straight.yaml"}) {
+    const std::string path = std::string(TN_SOURCE_DIR) + "/config/missions/" + f;
+    auto m = tn::planner::load_mission(path);
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    EXPECT_FALSE(m->waypoints.empty());
+  }
+}
+
+}  // namespace
