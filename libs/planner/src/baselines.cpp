@@ -143,8 +143,10 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
       prob.corridors.push_back(optim::HPolytope{c->poly.A, c->poly.b});
     }
   }
-  if (log::level() <= log::Level::kDebug)
+  if (log::level() <= log::Level::kDebug) {
     log::debug("Han baseline: A* path of ", path->size(), " waypoints -> ", nlegs, " segments");
+    for (std::size_t i = 0; i < legs.size(); ++i) log::debug("  v", i, " (", legs[i].transpose(), ")");
+  }
 
   // The same solver settings in turn as MR-search's SE(3) sub-problems: the configured pieces per
   // corridor, one more, one fewer (end-state weights do not apply: both ends are fixed).

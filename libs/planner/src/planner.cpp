@@ -325,6 +325,35 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   prob.free_head_vaj = true;
   prob.free_tail_vaj = true;
   for (const auto& p : polys) prob.corridors.push_back(to_h(p));
+  // Joints between consecutive corridors: the path point deepest inside both (the optimiser's
+  // default, the centroid of the overlap, can lie far off the path and lure it into loops).
+  std::vector<Vector3d> joints;
+  for (std::size_t c = 0; c + 1 < polys.size(); ++c) {
+    double best = -1e300;
+    Vector3d pick = q[qb];
+    for (int i = qb; i <= qe; ++i) {
+      const double depth = -std::max(polys[c].max_violation(q[i]), polys[c + 1].max_violation(q[i]));
+      if (depth > best) {
+        best = depth;
+        pick = q[i];
+      }
+    }
+    joints.push_back(pick);
+  }
+  auto initial_waypoints = [&](int k) {
+    std::vector<Vector3d> knots{q[qb]};
+    knots.insert(knots.end(), joints.begin(), joints.end());
+    knots.push_back(q[qe]);
+    Eigen::Matrix3Xd w(3, static_cast<Eigen::Index>(polys.size() * k - 1));
+    Eigen::Index col = 0;
+    for (std::size_t c = 0; c + 1 < knots.size(); ++c) {
+      for (int j = 1; j <= k; ++j) {
+        if (c + 2 == knots.size() && j == k) break;
+        w.col(col++) = knots[c] + (knots[c + 1] - knots[c]) * (static_cast<double>(j) / k);
+      }
+    }
+    return w;
+  };
 
   // A few solver settings in turn (the penalty method can stall in a poor local minimum): the
   // configured one, then more pieces per corridor with stiffer end regularisation, then one piece.
@@ -341,6 +370,8 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
     optim::OptimOptions oo = base;
     oo.default_pieces_per_corridor = attempts[k].first;
     oo.weight_free_end = attempts[k].second;
+    prob.pieces_per_corridor.assign(polys.size(), attempts[k].first);
+    prob.initial_waypoints = initial_waypoints(attempts[k].first);
     optim::OptimResult res;
     {
       StageTimer t(ctx.result.timing_s, "se3");
