@@ -98,10 +98,10 @@ TEST_P(MazeTest, SucceedsVerifiesAndCrossesEveryGapInSe3) {
 }
 
 #ifndef TN_ACCEPTANCE
-const auto kMazes = ::testing::Values(std::pair{1, 1}, std::pair{1, 7});
+const auto kMazes = ::testing::Values(std::pair{1, 1}, std::pair{1, 7}, std::pair{5, 2}, std::pair{10, 3});
 #else
-// Issue 5's acceptance set (open): many walls; run with `ctest -L acceptance`.
-const auto kMazes = ::testing::Values(std::pair{5, 2}, std::pair{10, 3}, std::pair{3, 11});
+// Cases that do not pass yet (issue 5 stays open for them); run with `ctest -L acceptance`.
+const auto kMazes = ::testing::Values(std::pair{3, 11});
 #endif
 INSTANTIATE_TEST_SUITE_P(Walls, MazeTest, kMazes,
                          [](const auto& param_info) {
