@@ -124,3 +124,32 @@ TEST(Gradients, HoverStartIsFinite) {
 
 }  // namespace
 }  // namespace tn::optim
+
+namespace tn::optim {
+namespace {
+// Per-sample penalty weights and the free-end-state regularisation (planner settings).
+TEST(Gradients, SE3PerSamplePenaltiesAndEndRegularisation) {
+  OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
+  p.free_head_vaj = true;
+  p.free_tail_vaj = true;
+  p.head.v = Eigen::Vector3d(1.0, 0.2, 0.0);
+  p.head.a = Eigen::Vector3d(0.5, -0.3, 1.0);
+  p.tail.j = Eigen::Vector3d(2.0, 1.0, -1.0);
+  p.initial_durations = Eigen::VectorXd::Constant(3, 0.6);
+  tighten(p);
+  for (Term t : {kCorridor, kVel, kRate, kAll}) {
+    OptimOptions o = only(t);
+    o.penalties_per_time = false;
+    o.weight_free_end = 10.0;
+    TrajectoryOptimizer opt;
+    ASSERT_TRUE(opt.setup(p, o).ok());
+    for (unsigned seed : {1u, 2u}) {
+      const Eigen::VectorXd x = perturbed(opt.initial_x(), seed, 0.2);
+      const Check c = check_gradient(opt, x);
+      EXPECT_GT(c.grad_norm, 1e-6) << term_name(t);
+      EXPECT_LT(c.rel_err, 1e-5) << term_name(t) << " seed " << seed;
+    }
+  }
+}
+}  // namespace
+}  // namespace tn::optim

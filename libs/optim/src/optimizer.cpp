@@ -107,6 +107,7 @@ Status OptimOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("weights.body_rate", weight_body_rate, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("body_rate_includes_yaw", body_rate_includes_yaw));
   TN_RETURN_IF_ERROR(node.get("weights.free_end", weight_free_end, nonneg, ""));
+  TN_RETURN_IF_ERROR(node.get("penalties_per_time", penalties_per_time));
   TN_RETURN_IF_ERROR(node.get("samples_per_piece", samples_per_piece, Range::Closed(2, 256)));
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, Range::Closed(0, 1), "m"));
   TN_RETURN_IF_ERROR(node.get("penalty_smoothing", penalty_smoothing, Range::OpenClosed(0, 1), ""));
@@ -337,7 +338,10 @@ double TrajectoryOptimizer::Impl::penalties() {
       double pen = 0.0;
       for (int q = 0; q < kFamCount; ++q) pen += pf[q];
       if (pen == 0.0) continue;
-      const double wt = wq * dt;
+      // Per unit time (GCOPTER) or per sample: per-sample weights do not let the optimiser make a
+      // violated piece cheaper by making it shorter (which otherwise rewards wind-up loops that
+      // rush through a tight corridor).
+      const double wt = opt.penalties_per_time ? wq * dt : wq / K;
       total += wt * pen;
       for (int q = 0; q < kFamCount; ++q) terms[2 + q] += wt * pf[q];
       Eigen::Matrix<double, 4, 3> G;
@@ -347,7 +351,8 @@ double TrajectoryOptimizer::Impl::penalties() {
       G.row(3) = gj.transpose();
       gci.noalias() += wt * B.topRows<4>().transpose() * G;
       // ∂/∂T_i: the weight dt = T_i/K and the sample time t = α T_i.
-      gTi += wq * pen / K + wt * alpha * (gp.dot(v) + gv.dot(a) + ga.dot(j) + gj.dot(snap));
+      gTi += (opt.penalties_per_time ? wq * pen / K : 0.0) +
+             wt * alpha * (gp.dot(v) + gv.dot(a) + ga.dot(j) + gj.dot(snap));
     }
     gradC.middleRows<kD>(kD * i) += gci;
     gradT[i] += gTi;

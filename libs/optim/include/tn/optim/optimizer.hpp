@@ -89,6 +89,9 @@ struct OptimOptions {
   /// Limit the full ‖ω‖ including the tangent heading's yaw rate (true), or only the tilt rate
   /// ‖ż_b‖ (false, default: matches the verifier; the body is symmetric about z_b).
   bool body_rate_includes_yaw = false;
+  /// Penalties integrated over time (∫ φ dt, GCOPTER) or summed per sample (Σ φ / K per piece).
+  /// Per sample, a violated piece cannot be made cheaper by shortening it.
+  bool penalties_per_time = true;
   int default_pieces_per_corridor = 1;  ///< When OptimProblem::pieces_per_corridor is empty, [1, 8].
   double initial_speed_fraction = 0.5;  ///< Initial durations: distance / (fraction · v_max), (0, 1].
   // --- L-BFGS
