@@ -1,0 +1,102 @@
+// tn-mapper's core without DDS: odometry interpolation, the LiDAR extrinsic, sliding window, drops.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "mapper_core.hpp"
+
+namespace {
+
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+using tn::mapper::MapperCore;
+using tn::mapper::MapperOptions;
+using tn::mapper::PoseBuffer;
+using tn::mapper::StampedPose;
+
+StampedPose pose(double t, const Vector3d& p, double yaw = 0) {
+  return {tn::s_to_ns(t), p, Quaterniond(Eigen::AngleAxisd(yaw, Vector3d::UnitZ()))};
+}
+
+TEST(PoseBuffer, InterpolatesBetweenBracketingSamples) {
+  PoseBuffer b(1.0);
+  EXPECT_TRUE(b.push(pose(1.00, Vector3d(0, 0, 1), 0)));
+  EXPECT_TRUE(b.push(pose(1.01, Vector3d(0.1, 0, 1), 0.2)));
+  EXPECT_FALSE(b.push(pose(1.005, Vector3d(0, 0, 0))));  // out of order
+  StampedPose nan = pose(1.02, Vector3d(std::nan(""), 0, 0));
+  EXPECT_FALSE(b.push(nan));
+  StampedPose out;
+  ASSERT_EQ(b.at(tn::s_to_ns(1.0025), 0.05, out), PoseBuffer::Lookup::kOk);
+  EXPECT_NEAR(out.p.x(), 0.025, 1e-9);
+  EXPECT_NEAR(Eigen::AngleAxisd(out.q).angle(), 0.05, 1e-9);
+  EXPECT_EQ(b.at(tn::s_to_ns(1.02), 0.05, out), PoseBuffer::Lookup::kWait);
+  EXPECT_EQ(b.at(tn::s_to_ns(0.9), 0.05, out), PoseBuffer::Lookup::kMissing);
+  EXPECT_EQ(b.at(tn::s_to_ns(1.005), 0.005, out), PoseBuffer::Lookup::kMissing);  // gap too large
+  for (int i = 2; i < 300; ++i) b.push(pose(1.0 + 0.01 * i, Vector3d::Zero()));
+  EXPECT_LE(b.size(), 102u);  // ~1 s of 100 Hz history
+}
+
+MapperOptions options() {
+  MapperOptions o;
+  o.occupancy.window_size_m = Vector3d(8, 8, 4);
+  o.lidar_translation_m = Vector3d(0.1, 0, 0.05);
+  o.lidar_rpy_deg = Vector3d(0, 0, 90);  // sensor x looks along body y
+  return o;
+}
+
+TEST(MapperCore, UsesTheExtrinsicAndTheInterpolatedPose) {
+  auto core = MapperCore::create(options());
+  ASSERT_TRUE(core.ok()) << core.status().message();
+  core->add_odometry(pose(0.0, Vector3d(0, 0, 1.5), 0));
+  // A scan stamped before odometry reached it waits.
+  tn::map::PointCloud pts = {Vector3d(2.0, 0, 0)};  // 2 m along sensor x
+  EXPECT_EQ(core->insert(tn::s_to_ns(0.005), pts, false), MapperCore::Insert::kWait);
+  core->add_odometry(pose(0.01, Vector3d(0.2, 0, 1.5), 0));
+  ASSERT_EQ(core->insert(tn::s_to_ns(0.005), pts, false), MapperCore::Insert::kInserted);
+  // Body at (0.1, 0, 1.5), yaw 0: sensor at (0.2, 0, 1.55) looking along world +y → hit at (0.2, 2, 1.55).
+  EXPECT_EQ(core->map().state(Vector3d(0.2, 2.0, 1.55)), tn::map::CellState::kOccupied);
+  EXPECT_EQ(core->map().state(Vector3d(0.2, 1.0, 1.55)), tn::map::CellState::kFree);
+  EXPECT_EQ(core->map().state(Vector3d(2.1, 0.0, 1.5)), tn::map::CellState::kUnknown);
+  EXPECT_EQ(core->map_seq(), 1u);
+}
+
+TEST(MapperCore, DropsScansWithoutPoseAndCountsBadPoints) {
+  auto core = MapperCore::create(options());
+  ASSERT_TRUE(core.ok());
+  tn::map::PointCloud pts = {Vector3d(1, 0, 0), Vector3d(std::nan(""), 0, 0),
+                             Vector3d(std::numeric_limits<double>::infinity(), 0, 0)};
+  core->add_odometry(pose(1.0, Vector3d(0, 0, 1.5)));
+  core->add_odometry(pose(1.01, Vector3d(0, 0, 1.5)));
+  EXPECT_EQ(core->insert(tn::s_to_ns(0.5), pts, false), MapperCore::Insert::kDropped);  // older than the buffer
+  EXPECT_EQ(core->insert(tn::s_to_ns(3.0), pts, false), MapperCore::Insert::kDropped);  // odometry far behind
+  EXPECT_EQ(core->counters().scans_no_pose, 2u);
+  EXPECT_EQ(core->insert(tn::s_to_ns(1.01), pts, false), MapperCore::Insert::kInserted);
+  EXPECT_EQ(core->counters().points_ignored, 2u);
+}
+
+TEST(MapperCore, TheWindowFollowsTheVehicle) {
+  auto core = MapperCore::create(options());
+  ASSERT_TRUE(core.ok());
+  core->add_odometry(pose(0.0, Vector3d(0, 0, 1.5)));
+  tn::map::PointCloud pts = {Vector3d(1, 0, 0)};
+  ASSERT_EQ(core->insert(0, pts, false), MapperCore::Insert::kInserted);
+  core->add_odometry(pose(0.1, Vector3d(20, 0, 1.5)));
+  ASSERT_EQ(core->insert(tn::s_to_ns(0.1), pts, false), MapperCore::Insert::kInserted);
+  const Vector3d c = 0.5 * (core->map().origin() + core->map().max_corner());
+  EXPECT_LT((c - Vector3d(20, 0, 1.5)).norm(), 0.2);
+  EXPECT_LT((core->window_center() - Vector3d(20, 0, 1.5)).norm(), 1e-12);
+}
+
+TEST(MapperOptions, LoadsTheRepositoryConfig) {
+  auto root = tn::ConfigNode::load_file(std::string(TN_SOURCE_DIR) + "/config/mapper.yaml");
+  ASSERT_TRUE(root.ok()) << root.status().message();
+  MapperOptions o;
+  tn::VehicleConfig v;
+  ASSERT_TRUE(o.load(*root, v).ok());
+  EXPECT_DOUBLE_EQ(o.occupancy.resolution_m, v.half_height_m);
+  EXPECT_DOUBLE_EQ(o.occupancy.lrm_resolution_m, v.radius_m);
+  EXPECT_GE(o.publish_rate_hz, 5.0);
+}
+
+}  // namespace

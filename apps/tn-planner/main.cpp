@@ -1,0 +1,299 @@
+// tn-planner: receding-horizon MR-search over DDS (the logic is tn::planner::RecedingPlanner).
+//
+//   tn-planner --config config/planner_node.yaml [--planner config/planner.yaml]
+//              [--vehicle config/vehicle.yaml] [--mission config/missions/maze3.yaml]
+//
+// Reads tn/map (snapshots → planning DualMap), tn/odometry, tn/mission (replaces the file's
+// mission), tn/clock (SITL time when `clock: sim`). Publishes tn/trajectory (verified plans only,
+// plan id, start time on the tn clock), tn/planner/status (one per attempt: stage times, R3/SE(3)
+// per segment, reason) and tn/heartbeat. One planning thread does the work; it takes SCHED_FIFO
+// (realtime.priority, default 60, off by default) after the participant exists, and the Planner's
+// search threads, created from it, inherit that policy. Exit: 0 on SIGINT/SIGTERM, 1 runtime, 2 input.
+#include <atomic>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "args.hpp"
+#include "tn/core/log.hpp"
+#include "tn/core/realtime.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/planner/receding.hpp"
+#include "tn/transport/map_msgs.hpp"
+#include "tn/transport/participant.hpp"
+#include "tn/transport/pubsub.hpp"
+#include "tn/transport/shutdown.hpp"
+#include "tn/transport/trajectory_msg.hpp"
+#include "tn/transport/validate.hpp"
+
+namespace tt = tn::transport;
+
+namespace {
+
+int fail(int code, const tn::Status& s) {
+  std::fprintf(stderr, "tn-planner: %s\n", s.message().c_str());
+  return code;
+}
+
+struct NodeConfig {
+  std::string planner_config = "config/planner.yaml";
+  std::string mission;  // "" → wait for tn/mission
+  std::string clock = "sim";
+  double loop_rate_hz = 100;
+  double heartbeat_period_s = 0.5;
+  tn::planner::RecedingOptions receding;
+  tn::RealtimeOptions realtime;
+  tt::ParticipantOptions dds;
+};
+
+tn::Expected<NodeConfig> load_config(const std::string& path) {
+  auto root = tn::ConfigNode::load_file(path);
+  if (!root) return root.status();
+  NodeConfig c;
+  c.realtime.priority = 60;
+  c.dds.name = "tn-planner";
+  TN_RETURN_IF_ERROR(root->get("planner_config", c.planner_config));
+  TN_RETURN_IF_ERROR(root->get("mission", c.mission));
+  TN_RETURN_IF_ERROR(root->get("clock", c.clock, {"sim", "system"}));
+  TN_RETURN_IF_ERROR(root->get("loop_rate", c.loop_rate_hz, tn::Range::Closed(1, 1000), "Hz"));
+  TN_RETURN_IF_ERROR(root->get("heartbeat_period", c.heartbeat_period_s, tn::Range::OpenClosed(0, 10), "s"));
+  auto r = root->child("receding");
+  if (!r) return r.status();
+  TN_RETURN_IF_ERROR(c.receding.load(*r));
+  auto rt = root->child("realtime");
+  if (!rt) return rt.status();
+  TN_RETURN_IF_ERROR(c.realtime.load(*rt));
+  auto dds = root->child("dds");
+  if (!dds) return dds.status();
+  TN_RETURN_IF_ERROR(c.dds.load(*dds));
+  TN_RETURN_IF_ERROR(root->finish());
+  return c;
+}
+
+std::string resolve(const std::string& p) {
+  if (p.empty() || p[0] == '/') return p;
+  const std::string found = tn::find_repo_file(p);
+  return found.empty() ? p : found;
+}
+
+tn::planner::Mission mission_from_msg(const tn_msgs::Mission& m) {
+  tn::planner::Mission out;
+  out.name = tn::str("tn/mission #", m.mission_id());
+  out.id = m.mission_id();
+  for (const auto& w : m.waypoints()) out.waypoints.emplace_back(w.x(), w.y(), w.z());
+  out.speed_limit_mps = m.has_speed_limit() ? m.speed_limit_mps() : 0.0;
+  return out;
+}
+
+void fill_status(const tn::planner::RecedingOutcome& o, std::uint64_t mission_id, tn::TimeNs stamp,
+                 tn_msgs::PlannerStatus& s) {
+  s.header().stamp_ns(stamp);
+  s.header().frame_id("world");
+  s.plan_id(o.plan_id);
+  s.mission_id(mission_id);
+  s.state(o.ok ? tn_msgs::PLANNER_STATE_SUCCEEDED : tn_msgs::PLANNER_STATE_FAILED);
+  auto t = [&](const char* k) {
+    const auto it = o.result.timing_s.find(k);
+    return it == o.result.timing_s.end() ? 0.0 : it->second;
+  };
+  s.time_lqmt_s(t("lqmt"));
+  s.time_search_s(t("search"));
+  s.time_corridor_s(t("corridor"));
+  s.time_se3_s(t("se3"));
+  s.time_r3_s(t("r3"));
+  s.time_verify_s(t("verify"));
+  s.time_total_s(o.wall_time_s);
+  s.segment_decisions().clear();
+  for (const auto& seg : o.result.segments)
+    s.segment_decisions().push_back(seg.decision == "SE3" ? tn_msgs::SEGMENT_DECISION_SE3
+                                                          : tn_msgs::SEGMENT_DECISION_R3);
+  s.reason(o.ok ? std::string() : tn::str("[", to_string(o.trigger), "] ", o.reason));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  tn::log::set_name("tn-planner");
+  auto args = tn::cli::Args::parse(argc, argv, {"config", "planner", "vehicle", "mission"}, {"help"});
+  if (!args) return fail(2, args.status());
+  if (args->has("help")) {
+    std::printf(
+        "usage: tn-planner --config config/planner_node.yaml [--planner config/planner.yaml] [--vehicle FILE] "
+        "[--mission config/missions/X.yaml]\n");
+    return 0;
+  }
+  auto cfg = load_config(args->get("config", tn::find_repo_file("config/planner_node.yaml")));
+  if (!cfg) return fail(2, cfg.status());
+  auto vehicle = tn::load_vehicle_config(args->get("vehicle", tn::default_vehicle_config_path()));
+  if (!vehicle) return fail(2, vehicle.status());
+  auto popt = tn::planner::load_planner_options(resolve(args->get("planner", cfg->planner_config)));
+  if (!popt) return fail(2, popt.status());
+  std::optional<tn::planner::Mission> file_mission;
+  const std::string mission_path = resolve(args->get("mission", cfg->mission));
+  if (!mission_path.empty()) {
+    auto m = tn::planner::load_mission(mission_path);
+    if (!m) return fail(2, m.status());
+    file_mission = *m;
+  }
+  // Check the options before any DDS entity exists.
+  {
+    auto probe = tn::planner::RecedingPlanner::create(*vehicle, *popt, cfg->receding);
+    if (!probe) return fail(2, probe.status());
+  }
+
+  auto stop = tt::ShutdownFlag::install();
+  if (!stop) return fail(1, stop.status());
+  auto dp = tt::Participant::create(cfg->dds);
+  if (!dp) return fail(2, dp.status());
+
+  const bool sim_clock = cfg->clock == "sim";
+  tn::ManualClock manual_clock;
+  tn::SystemClock system_clock;
+  const tn::Clock& clock = sim_clock ? static_cast<const tn::Clock&>(manual_clock) : system_clock;
+  std::atomic<bool> have_clock{!sim_clock};
+
+  tt::SubscriberOptions<tn_msgs::SimClock> oc;
+  oc.validator = [](const tn_msgs::SimClock& m) { return tt::validate(m); };
+  oc.on_sample = [&](const tn_msgs::SimClock& m, const tt::ReceiveInfo&) {
+    manual_clock.set(m.stamp_ns());
+    have_clock = true;
+  };
+  tt::SubscriberOptions<tn_msgs::OccupancyMap> om;
+  om.validator = [](const tn_msgs::OccupancyMap& m) { return tt::validate(m); };
+  tt::SubscriberOptions<tn_msgs::Odometry> oo;
+  oo.validator = [](const tn_msgs::Odometry& m) { return tt::validate(m); };
+  tt::SubscriberOptions<tn_msgs::Mission> ms;
+  ms.validator = [](const tn_msgs::Mission& m) { return tt::validate(m); };
+  auto sub_clock = tt::Subscriber<tn_msgs::SimClock>::create(*dp, tt::topics::kClock, oc);
+  auto sub_map = tt::Subscriber<tn_msgs::OccupancyMap>::create(*dp, tt::topics::kMap, om);
+  auto sub_odom = tt::Subscriber<tn_msgs::Odometry>::create(*dp, tt::topics::kOdometry, oo);
+  auto sub_mission = tt::Subscriber<tn_msgs::Mission>::create(*dp, tt::topics::kMission, ms);
+  auto pub_traj = tt::Publisher<tn_msgs::Trajectory>::create(*dp, tt::topics::kTrajectory);
+  auto pub_status = tt::Publisher<tn_msgs::PlannerStatus>::create(*dp, tt::topics::kPlannerStatus);
+  auto pub_hb = tt::Publisher<tn_msgs::Heartbeat>::create(*dp, tt::topics::kHeartbeat);
+  for (const tn::Status& s : {sub_clock.status(), sub_map.status(), sub_odom.status(), sub_mission.status(),
+                              pub_traj.status(), pub_status.status(), pub_hb.status()})
+    if (!s.ok()) return fail(1, s);
+
+  std::atomic<int> exit_code{0};
+  std::thread worker([&] {
+    // Real-time priority for the planning thread; the Planner's search threads are created below,
+    // from this thread, and inherit its policy (pthread's default PTHREAD_INHERIT_SCHED).
+    tn::apply_realtime(cfg->realtime, "tn-planner planning");
+    auto rp_or = tn::planner::RecedingPlanner::create(*vehicle, *popt, cfg->receding);
+    if (!rp_or) {
+      tn::log::error("tn-planner: ", rp_or.status().message());
+      exit_code = 1;
+      (*stop)->request();
+      return;
+    }
+    tn::planner::RecedingPlanner& rp = **rp_or;
+    std::uint64_t mission_id = 0;
+    if (file_mission) {
+      if (auto s = rp.set_mission(*file_mission); !s.ok()) tn::log::error("tn-planner: ", s.message());
+      mission_id = file_mission->id;
+      tn::log::info("tn-planner: mission '", file_mission->name, "' with ", file_mission->waypoints.size(),
+                    " waypoints");
+    }
+    tn_msgs::PlannerStatus status;
+    tn_msgs::Heartbeat hb;
+    std::uint64_t hb_seq = 0, maps = 0, bad_maps = 0, published = 0, failures = 0;
+    tn::TimeNs last_hb = 0;
+    bool hb_once = false;
+    bool goal_reported = false;
+    std::string last_error;
+    double map_ms = 0, check_ms = 0;
+    const double period = 1.0 / cfg->loop_rate_hz;
+    while (!(*stop)->wait_for(period)) {
+      if (!have_clock) continue;
+      tn::TimeNs now = clock.now();
+      if (auto m = sub_mission->take_latest()) {
+        auto mission = mission_from_msg(*m);
+        if (auto s = rp.set_mission(mission); s.ok()) {
+          mission_id = mission.id;
+          goal_reported = false;
+          tn::log::info("tn-planner: new mission ", mission.id, " from ", tt::topics::kMission);
+        } else {
+          tn::log::warn("tn-planner: ", s.message());
+        }
+      }
+      if (auto o = sub_odom->take_latest()) rp.set_vehicle_state(tt::to_state(*o), o->header().stamp_ns());
+      if (auto m = sub_map->take_latest()) {
+        auto snap = tt::from_msg(*m);
+        tn::Status s = snap ? rp.set_map(*snap, now) : snap.status();
+        if (s.ok()) {
+          ++maps;
+          map_ms = rp.last_map_build_s() * 1e3;
+          check_ms = rp.last_safety_check_s() * 1e3;
+          if (rp.committed_unsafe()) tn::log::warn("tn-planner: ", rp.unsafe_reason());
+        } else {
+          ++bad_maps;
+          last_error = s.message();
+          tn::log::warn("tn-planner: map dropped: ", s.message());
+        }
+      }
+      const tn::planner::RecedingOutcome out = rp.step(now);
+      if (out.attempted) {
+        const tn::TimeNs done = clock.now();
+        if (out.ok) {
+          tt::TrajectoryMeta meta;
+          meta.stamp_ns = done;
+          meta.plan_id = out.plan_id;
+          meta.start_time_ns = out.start_time_ns;
+          meta.body_radius_m = vehicle->radius_m;
+          meta.body_half_height_m = vehicle->half_height_m;
+          meta.v_max_mps = rp.mission().speed_limit_mps > 0 ? std::min(vehicle->v_max_mps, rp.mission().speed_limit_mps)
+                                                            : vehicle->v_max_mps;
+          meta.a_max_mps2 = vehicle->a_max_mps2;
+          meta.j_max_mps3 = vehicle->j_max_mps3;
+          auto msg = tt::to_msg(out.traj, meta);
+          tn::Status s = msg ? pub_traj->publish(*msg) : msg.status();
+          if (s.ok()) {
+            ++published;
+            rp.report_latency(tn::ns_to_s(done - now));
+          } else {
+            tn::log::error("tn-planner: ", s.message());
+          }
+        } else {
+          ++failures;
+          last_error = out.reason;
+          tn::log::warn("tn-planner: plan ", out.plan_id, " (", to_string(out.trigger), ") failed: ", out.reason);
+        }
+        fill_status(out, mission_id, done, status);
+        (void)pub_status->publish(status);
+      }
+      if (rp.state() == tn::planner::RecedingState::kGoalReached && !goal_reported) {
+        goal_reported = true;
+        tn::planner::RecedingOutcome g;
+        g.plan_id = rp.committed_plan_id();
+        fill_status(g, mission_id, now, status);
+        status.state(tn_msgs::PLANNER_STATE_GOAL_REACHED);
+        (void)pub_status->publish(status);
+        tn::log::info("tn-planner: goal reached");
+      }
+      now = clock.now();
+      if (!hb_once || now - last_hb >= tn::s_to_ns(cfg->heartbeat_period_s) || now < last_hb) {
+        last_hb = now;
+        hb_once = true;
+        const std::string detail = tn::str(
+            to_string(rp.state()), " plans ", published, "/", rp.attempts(), " failures ", failures, " maps ", maps,
+            " bad_maps ", bad_maps, " map_ms ", map_ms, " check_ms ", check_ms, " waypoint ", rp.waypoint_index(),
+            " latency_s ", rp.expected_latency_s(), last_error.empty() ? "" : " last: ", last_error.substr(0, 160));
+        const auto state = !rp.has_map()                                       ? tn_msgs::NODE_STATE_STARTING
+                           : rp.state() == tn::planner::RecedingState::kFailed ? tn_msgs::NODE_STATE_DEGRADED
+                                                                               : tn_msgs::NODE_STATE_RUNNING;
+        tt::fill_node_heartbeat(now, "tn-planner", state, ++hb_seq, detail, hb);
+        (void)pub_hb->publish(hb);
+      }
+    }
+    tt::fill_node_heartbeat(clock.now(), "tn-planner", tn_msgs::NODE_STATE_STOPPING, ++hb_seq, "shutdown", hb);
+    (void)pub_hb->publish(hb);
+    (void)pub_hb->wait_for_acknowledgments(0.5);
+    tn::log::info("tn-planner: stopping after ", published, " plans (", failures, " failures)");
+  });
+  while (!(*stop)->wait_for(0.1)) {
+  }
+  worker.join();
+  return exit_code.load();
+}

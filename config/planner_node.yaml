@@ -1,0 +1,31 @@
+# tn-planner daemon settings. The planner ALGORITHM options are in config/planner.yaml
+# (planner_config, or --planner); the body and limits in config/vehicle.yaml. Units: SI.
+planner_config: config/planner.yaml
+mission: config/missions/maze3.yaml   # "" -> wait for a mission on tn/mission (which always replaces it)
+clock: sim               # sim: time from tn/clock (SITL); system: the system clock (on the drone)
+loop_rate: 100           # [Hz] polling of map / odometry and the replan decision
+heartbeat_period: 0.5    # [s]
+receding:
+  horizon: 15.0          # [m] local goal at most this far (paper: 15 m); also clipped to the map window
+  replan_distance: 1.0   # [m] replan after the vehicle moved this far since the last plan
+  planning_latency: 0.05 # [s] expected latency: a replan starts at the committed state at now + this
+  adapt_latency: true    # raise it to latency_factor x the measured latency (EMA), up to max_latency
+  latency_factor: 1.5
+  max_latency: 0.5       # [s]
+  max_plan_age: 1.0      # [s] replan at least this often while the plan does not end at the waypoint
+  retry_period: 0.25     # [s] wait after a failed plan (the committed plan is kept)
+  failure_shrink: 0.6    # the next local goal is this much nearer after a failure
+  min_reach_fraction: 0.1
+  goal_step: 0.1         # [m] pull-back step of the local goal along the way
+  goal_search_radius: 1.0  # [m] sideways search for a free local goal
+  goal_clearance: 0.05   # [m] beyond r + verifier margin + cell covering radius
+  min_goal_distance: 0.3 # [m]
+  window_margin: 0.3     # [m] local goal keeps r + this from the map window's faces
+  stop_speed: 0.3        # [m/s] goal reached below this speed
+  frontier_points: true  # unknown cells next to free ones are obstacles for corridors and verifier
+  verify_cell_margin: false  # raise the verifier margin to the HRM covering radius (see receding.hpp)
+realtime:
+  enabled: false         # SCHED_FIFO for the planning (and search) threads; needs CAP_SYS_NICE
+  priority: 60           # tracker 80 > driver 70 > planner 60 > mapper 50
+dds:
+  name: tn-planner
