@@ -55,7 +55,8 @@ std::vector<std::string> fields(const std::string& line) {
 
 TEST(BenchCli, TinyMazeWritesTableFilesWithOneRowPerMethod) {
   const std::string dir = ::testing::TempDir() + "tn_bench_smoke";
-  const CliRun r = run_tn("bench --suite maze --repeat 1 --maze-walls 1 --maze-seeds 1 --timeout-s 120 --no-plots --out " + dir);
+  const CliRun r =
+      run_tn("bench --suite maze --repeat 1 --maze-walls 1 --maze-seeds 1 --timeout-s 120 --no-plots --out " + dir);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   // Progress: one line per plan.
   for (const char* m : {"mr", "han", "r3"})
@@ -72,7 +73,7 @@ TEST(BenchCli, TinyMazeWritesTableFilesWithOneRowPerMethod) {
     ASSERT_EQ(f.size(), 12u) << summary[i];
     EXPECT_EQ(f[0], "maze");
     methods.push_back(f[1]);
-    EXPECT_EQ(f[2], "1");                    // one plan
+    EXPECT_EQ(f[2], "1");                     // one plan
     EXPECT_TRUE(f[3] == "0" || f[3] == "1");  // success count
     EXPECT_GT(std::stod(f[5]), 0.0);          // t_c median
     if (f[3] == "1") {

@@ -34,18 +34,25 @@ void fail(Context& ctx, const std::string& why) {
   ctx.result.reason = why;
 }
 
-/// One A* from start to goal on `grid` (a window growing ×3 from the configured margin).
+/// One A* from start to goal on `grid` (a window growing ×3 from the configured margin). The
+/// configured budgets are sized for MR-search's segment windows; a whole-route search may expand
+/// up to every cell of its window (complete there; the plan's timeout bounds it).
 Expected<std::vector<Vector3d>> whole_route_search(Context& ctx, const map::VoxelGrid& grid, const Vector3d& a,
                                                    const Vector3d& b) {
   StageTimer t(ctx.result.timing_s, "search");
   search::AStar astar;
   double margin = ctx.opts.search.window_margin_m;
   const double extent = ctx.maps.bounds.size().maxCoeff();
-  const std::int64_t budget = std::max(ctx.opts.search.hrs_max_expansions, ctx.opts.search.lrs_max_expansions);
+  const std::int64_t configured = std::max(ctx.opts.search.hrs_max_expansions, ctx.opts.search.lrs_max_expansions);
   for (int attempt = 0;; ++attempt) {
     const search::IndexBox window = search::MrSearch::window_for(grid, a, b, margin);
+    const std::int64_t budget = std::max(configured, static_cast<std::int64_t>(window.num_cells()));
     TN_RETURN_IF_ERROR(astar.start(grid, grid.to_index(a), grid.to_index(b), window, search::SearchBudget{budget}));
+    Stopwatch sw;
     const search::StepResult r = astar.run();
+    if (log::level() <= log::Level::kDebug)
+      log::debug("whole-route A*: margin ", margin, " m, window ", window.dims().transpose(), ", ", astar.expanded(),
+                 " expansions, ", 1e3 * sw.elapsed_s(), " ms: ", astar.message());
     if (r.found()) {
       std::vector<Vector3d> path = astar.path_points();
       path.front() = a;
@@ -117,6 +124,21 @@ std::vector<Vector3d> split_long(const std::vector<Vector3d>& v, double max_len)
   return out;
 }
 
+/// A point of `poly` near `v`: v itself if it is inside, else the point 90 % of the way from the
+/// Chebyshev centre to where the segment centre→v leaves the polytope (v if there is no interior).
+Vector3d pull_inside(const corridor::Polytope& poly, const Vector3d& v) {
+  if (poly.contains(v)) return v;
+  const corridor::ChebyshevBall ball = corridor::chebyshev_center(poly);
+  if (!ball.has_interior() || !ball.bounded) return v;
+  const Vector3d d = v - ball.center;
+  double t = 1.0;
+  for (Eigen::Index r = 0; r < poly.A.rows(); ++r) {
+    const double ad = poly.A.row(r).dot(d);
+    if (ad > 1e-12) t = std::min(t, (poly.b(r) - poly.A.row(r).dot(ball.center)) / ad);
+  }
+  return ball.center + 0.9 * std::max(0.0, t) * d;
+}
+
 void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
   Stopwatch clock;
   auto path = whole_route_search(ctx, ctx.maps.hrm, start.p, goal.p);
@@ -134,6 +156,8 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
   prob.kind = traj::PieceKind::kSE3;
   prob.head = start;
   prob.tail = goal;
+  std::vector<corridor::Polytope> polys;
+  std::vector<Vector3d> junctions;
   {
     StageTimer t(ctx.result.timing_s, "corridor");
     corridor::CorridorBuilder builder(se3_corridor_options(ctx));
@@ -141,7 +165,16 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
       auto c = builder.line(legs[i], legs[i + 1], ctx.maps.points);
       if (!c) return fail(ctx, str("Han baseline: corridor ", i, ": ", c.status().message()));
       prob.corridors.push_back(optim::HPolytope{c->poly.A, c->poly.b});
+      polys.push_back(std::move(c->poly));
     }
+    // Junction guesses: each pruned-path vertex pulled into its two corridors' overlap (shrunk by
+    // the optimiser's margin), from the overlap's Chebyshev centre towards the vertex.
+    junctions.push_back(start.p);
+    for (std::size_t i = 0; i + 1 < nlegs; ++i) {
+      const corridor::Polytope ov = polys[i].intersected(polys[i + 1]).shrunk(ctx.opts.optim_se3.corridor_margin_m);
+      junctions.push_back(pull_inside(ov, legs[i + 1]));
+    }
+    junctions.push_back(goal.p);
   }
   if (log::level() <= log::Level::kDebug) {
     log::debug("Han baseline: A* path of ", path->size(), " waypoints -> ", nlegs, " segments");
@@ -162,13 +195,14 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     }
     const int k = attempts[a];
     prob.pieces_per_corridor.assign(nlegs, k);
-    // Initial waypoints evenly along the segments (the pruned path), inside their corridors.
+    // Initial waypoints: the junction guesses, evenly interpolated inside each corridor.
     prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(nlegs * k - 1));
     Eigen::Index col = 0;
     for (std::size_t i = 0; i < nlegs; ++i) {
       for (int j = 1; j <= k; ++j) {
         if (i + 1 == nlegs && j == k) break;
-        prob.initial_waypoints.col(col++) = legs[i] + (legs[i + 1] - legs[i]) * (static_cast<double>(j) / k);
+        prob.initial_waypoints.col(col++) =
+            junctions[i] + (junctions[i + 1] - junctions[i]) * (static_cast<double>(j) / k);
       }
     }
     optim::OptimOptions oo = base;
@@ -181,8 +215,8 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     if (!res.status.ok()) return fail(ctx, "Han baseline: SE(3) optimisation: " + res.status.message());
     if (!res.summary.feasible) {
       ctx.result.rejected = res.traj;  // diagnostics only
-      why += str(why.empty() ? "" : "; ", "attempt ", a + 1, " (", k, " pieces/corridor): infeasible: ",
-                 res.summary.brief());
+      why += str(why.empty() ? "" : "; ", "attempt ", a + 1, " (", k,
+                 " pieces/corridor): infeasible: ", res.summary.brief());
       continue;
     }
     finish(ctx, res.traj);
@@ -210,9 +244,12 @@ void plan_r3(Context& ctx, const traj::State& start, const traj::State& goal) {
 void plan_baseline(Method method, Context& ctx, search::MrSearch& /*mr*/, const traj::State& start,
                    const traj::State& goal) {
   switch (method) {
-    case Method::kR3: return plan_r3(ctx, start, goal);
-    case Method::kHan: return plan_han(ctx, start, goal);
-    case Method::kMr: break;
+    case Method::kR3:
+      return plan_r3(ctx, start, goal);
+    case Method::kHan:
+      return plan_han(ctx, start, goal);
+    case Method::kMr:
+      break;
   }
   fail(ctx, "plan_baseline: not a baseline method");
 }
