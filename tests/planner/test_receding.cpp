@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <random>
@@ -205,6 +206,9 @@ TEST(Receding, FirstPlanStartsAtOdometryAtRestAndEndsAtRestInKnownFreeSpace) {
   ASSERT_TRUE(out.attempted);
   ASSERT_TRUE(out.ok) << out.reason;
   EXPECT_EQ(out.trigger, ReplanTrigger::kFirst);
+  std::printf("first plan: %.1f ms (planner %.1f ms), map build %.1f ms for %d x %d x %d cells\n",
+              out.wall_time_s * 1e3, out.result.planning_time_s * 1e3, p.last_map_build_s() * 1e3, snap.dims.x(),
+              snap.dims.y(), snap.dims.z());
   EXPECT_EQ(out.start_time_ns, now + tn::s_to_ns(0.1));
   expect_state_near(out.traj.state(0), at_rest(odom.p), 1e-6, "first plan start");
   EXPECT_LT(out.traj.state(0).j.norm(), 1e-5);
@@ -363,6 +367,8 @@ TEST(Receding, ObstacleOnTheCommittedPlanTriggersAnImmediateReplan) {
   ASSERT_TRUE(out.attempted);
   EXPECT_EQ(out.trigger, ReplanTrigger::kUnsafe);
   ASSERT_TRUE(out.ok) << out.reason;
+  std::printf("unsafe replan: %.1f ms; safety check of the committed tail %.2f ms\n", out.wall_time_s * 1e3,
+              p.last_safety_check_s() * 1e3);
   EXPECT_FALSE(p.committed_unsafe());
   const auto* maps = p.maps();
   ASSERT_NE(maps, nullptr);
