@@ -1,5 +1,5 @@
 # tn::control — the trajectory tracker's maths: a dense QP solver, the on-manifold MPC and the
 # failsafe supervisor. Pure library (no DDS); the tn-tracker daemon wires it up.
 tn_add_library(control
-  SOURCES src/qp.cpp src/mpc.cpp src/supervisor.cpp
+  SOURCES src/qp.cpp src/mpc.cpp src/supervisor.cpp src/tracker_core.cpp
   PUBLIC_DEPS tn::trajectory tn::core Eigen3::Eigen)

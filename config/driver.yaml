@@ -1,0 +1,58 @@
+# tn-driver: the sensor/actuator shim. Every key is optional (defaults in
+# libs/sim/include/tn/sim/driver_core.hpp and the tn::sim option structs); unknown keys are rejected.
+backend: sim                 # sim | replay (replay: not implemented yet)
+world: ""                    # STL of the world mesh ("" = empty world); --world overrides
+start:
+  position: [0.0, 0.0, 1.0]  # [m] world ENU; --start x,y,z overrides
+  yaw: 0.0                   # [deg]
+  hover: true                # start flying (thrust g) unless standing on the ground plane
+  time: 0.0                  # [s] sim clock at the start
+rate_factor: 1.0             # sim seconds per wall second (0, 10]; 0.5 = half speed; --rate-factor overrides
+wait_for_first_command: true # keep the sim clock paused until the tracker's first command
+ground_truth_rate: 100.0     # [Hz] tn/ground_truth (at the odometry stamps)
+clock_rate: 200.0            # [Hz] tn/clock samples per sim second
+heartbeat_period: 0.2        # [s] wall
+max_lag: 0.1                 # [s] wall; further behind the paced schedule, the sim slows down instead of bursting
+failsafe:
+  command_timeout: 0.1       # [s] sim: a command older than this is stale
+  hover_hold: 0.5            # [s] sim: then level at hover thrust for at most this, then thrust_min
+  level_gain: 4.0            # [1/s] levelling body-rate gain while stale
+realtime:
+  enabled: false             # SCHED_FIFO for the sim loop (tracker 80 > driver 70 > planner 60 > mapper 50)
+  priority: 70
+sim:
+  seed: 1                    # one seed for all sensors (LiDAR, IMU, odometry = seed, +1, +2)
+  contact_check: true        # body ellipsoid vs. exact mesh every physics step
+  ground:
+    enabled: true
+    z: 0.0                   # [m]
+    rest_height: 0.1         # [m] body centre above the ground at rest
+  quadrotor:
+    physics_rate: 1000.0     # [Hz] RK4
+    rate_loop: torque        # torque | first_order
+    rate_gain: 20.0          # [1/s]
+    torque_max: [2.0, 2.0, 0.4]  # [N*m]
+  lidar:
+    enabled: true
+    motion_distortion: false
+    horizontal_fov: 360.0    # [deg]
+    vertical_min: -7.0       # [deg]
+    vertical_max: 52.0       # [deg]
+    scan_rate: 10.0          # [Hz]
+    points_per_scan: 20000
+    range_min: 0.1           # [m]
+    range_max: 40.0          # [m]
+    range_noise: 0.02        # [m]
+    extrinsic:
+      translation: [0.0, 0.0, 0.05]  # [m] sensor origin in the body frame
+      rpy: [0.0, 0.0, 0.0]           # [deg]
+  imu:
+    enabled: true
+    rate: 200.0              # [Hz]
+  odometry:
+    enabled: true
+    rate: 100.0              # [Hz]
+    position_sigma: 0.01     # [m]
+    velocity_sigma: 0.02     # [m/s]
+    attitude_sigma: 0.2      # [deg]
+    angular_velocity_sigma: 0.005  # [rad/s]

@@ -1,0 +1,26 @@
+# Daemon tests. The cores of tn-driver and tn-tracker in one process (deterministic, label "unit"),
+# and the real processes over shared-memory DDS (label "integration", run one at a time).
+tn_add_gtest(test_daemon_cores
+  SOURCES test_daemon_cores.cpp
+  DEPS tn::sim tn::control
+  LABELS unit
+  TIMEOUT 120)
+# Counts heap allocations with a replaced global operator new: its own binary.
+tn_add_gtest(test_tracker_alloc
+  SOURCES test_tracker_alloc.cpp
+  DEPS tn::sim tn::control
+  LABELS unit
+  TIMEOUT 60)
+
+if(TARGET tn-driver AND TARGET tn-tracker)
+  tn_add_gtest(test_daemons
+    SOURCES test_daemons.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport tn::map tn::trajectory
+    LABELS integration
+    TIMEOUT 300)
+  target_include_directories(test_daemons PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport)
+  add_dependencies(test_daemons tn-driver tn-tracker)
+  target_compile_definitions(test_daemons PRIVATE TN_DRIVER="$<TARGET_FILE:tn-driver>"
+                                                  TN_TRACKER="$<TARGET_FILE:tn-tracker>")
+  set_tests_properties(test_daemons PROPERTIES RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,412 @@
+// Real tn-driver and tn-tracker processes over shared-memory DDS (config/dds/threadneedle-shm.xml)
+// on a test-unique domain, observed and driven from this process's own participant:
+//   - the driver alone, commanded "motors off" (DISARMED: zero thrust), free-falls at g (within 1 %);
+//   - with no trajectory the tracker holds the hover start (altitude within 0.1 m over 3 s);
+//   - a verified 2 m rest-to-rest trajectory published on tn/trajectory is flown within 10 cm RMS
+//     and ends at its end, with no contact in a walled room; an invalid one before it is dropped
+//     and counted; LiDAR scans of the room arrive in the sensor frame;
+//   - SIGTERM ends both with exit 0 and no /dev/shm port files of the domain left behind.
+// The simulator runs at rate_factor 0.5 so a loaded 2-core machine keeps up.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "child_process.hpp"
+#include "test_support.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/map/mesh.hpp"
+#include "tn/trajectory/lqmt.hpp"
+#include "tn/transport/participant.hpp"
+#include "tn/transport/pubsub.hpp"
+#include "tn/transport/sensor_msgs.hpp"
+#include "tn/transport/topics.hpp"
+#include "tn/transport/trajectory_msg.hpp"
+
+namespace tn::itest {
+namespace {
+
+namespace tt = tn::transport;
+constexpr double kRate = 0.5;  // sim seconds per wall second
+
+struct Truth {
+  TimeNs t;
+  Eigen::Vector3d p, v;
+};
+
+/// The test's side of the bus: records ground truth, the clock, heartbeats and clouds; publishes
+/// trajectories, planner heartbeats and (driver-only tests) control commands.
+class Probe {
+ public:
+  static std::unique_ptr<Probe> create(int domain, const std::string& profile) {
+    auto p = std::unique_ptr<Probe>(new Probe);
+    tt::ParticipantOptions o;
+    o.domain_id = domain;
+    o.profile_file = profile;
+    o.name = "integration-test";
+    auto dp = tt::Participant::create(o);
+    if (!dp) {
+      ADD_FAILURE() << dp.status().to_string();
+      return nullptr;
+    }
+    Probe* self = p.get();
+    tt::SubscriberOptions<tn_msgs::Odometry> to;
+    to.on_sample = [self](const tn_msgs::Odometry& m, const tt::ReceiveInfo&) {
+      std::lock_guard<std::mutex> lock(self->mu_);
+      self->truth_.push_back({m.header().stamp_ns(), tt::from_msg(m.position()), tt::from_msg(m.linear_velocity())});
+    };
+    tt::SubscriberOptions<tn_msgs::SimClock> co;
+    co.on_sample = [self](const tn_msgs::SimClock& m, const tt::ReceiveInfo&) {
+      std::lock_guard<std::mutex> lock(self->mu_);
+      self->sim_now_ = std::max(self->sim_now_, m.stamp_ns());
+      if (m.rate_factor() > 0) self->running_ = true;
+    };
+    tt::SubscriberOptions<tn_msgs::Heartbeat> ho;
+    ho.on_sample = [self](const tn_msgs::Heartbeat& m, const tt::ReceiveInfo&) {
+      std::lock_guard<std::mutex> lock(self->mu_);
+      if (m.node_name() == "tn-tracker") self->tracker_details_.push_back(m.detail());
+      if (m.node_name() == "tn-driver") self->driver_detail_ = m.detail();
+    };
+    tt::SubscriberOptions<tn_msgs::PointCloud> po;
+    po.on_sample = [self](const tn_msgs::PointCloud& m, const tt::ReceiveInfo&) {
+      std::lock_guard<std::mutex> lock(self->mu_);
+      ++self->clouds_;
+      if (m.header().frame_id() != "lidar" || m.point_stride() != 4) ++self->bad_clouds_;
+      self->min_cloud_points_ = std::min<std::uint64_t>(self->min_cloud_points_, m.point_count());
+      for (std::uint32_t i = 0; i < m.point_count(); ++i) {
+        const float* q = m.data().data() + 4 * i;
+        self->max_point_range_ =
+            std::max(self->max_point_range_, static_cast<double>(std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2])));
+      }
+    };
+    auto truth = tt::Subscriber<tn_msgs::Odometry>::create(*dp, tt::topics::kGroundTruth, to);
+    auto clock = tt::Subscriber<tn_msgs::SimClock>::create(*dp, tt::topics::kClock, co);
+    auto hb = tt::Subscriber<tn_msgs::Heartbeat>::create(*dp, tt::topics::kHeartbeat, ho);
+    auto cloud = tt::Subscriber<tn_msgs::PointCloud>::create(*dp, tt::topics::kLidarPoints, po);
+    auto traj = tt::Publisher<tn_msgs::Trajectory>::create(*dp, tt::topics::kTrajectory);
+    auto phb = tt::Publisher<tn_msgs::Heartbeat>::create(*dp, tt::topics::kHeartbeat);
+    auto ctl = tt::Publisher<tn_msgs::ControlCommand>::create(*dp, tt::topics::kControl);
+    for (const Status* s : {&truth.status(), &clock.status(), &hb.status(), &cloud.status(), &traj.status(),
+                            &phb.status(), &ctl.status()})
+      if (!s->ok()) {
+        ADD_FAILURE() << s->to_string();
+        return nullptr;
+      }
+    p->truth_sub_.emplace(std::move(*truth));
+    p->clock_sub_.emplace(std::move(*clock));
+    p->hb_sub_.emplace(std::move(*hb));
+    p->cloud_sub_.emplace(std::move(*cloud));
+    p->traj_pub_.emplace(std::move(*traj));
+    p->hb_pub_.emplace(std::move(*phb));
+    p->control_pub_.emplace(std::move(*ctl));
+    return p;
+  }
+
+  TimeNs sim_now() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return sim_now_;
+  }
+  bool running() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return running_;
+  }
+  std::vector<Truth> truth() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return truth_;
+  }
+  bool tracker_said(const std::string& needle) const {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& d : tracker_details_)
+      if (d.find(needle) != std::string::npos) return true;
+    return false;
+  }
+  std::string driver_detail() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return driver_detail_;
+  }
+  std::uint64_t clouds() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return clouds_;
+  }
+  std::uint64_t bad_clouds() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return bad_clouds_;
+  }
+  std::uint64_t min_cloud_points() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return min_cloud_points_;
+  }
+  double max_point_range() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return max_point_range_;
+  }
+
+  Status publish_trajectory(const tn_msgs::Trajectory& m) { return traj_pub_->publish(m); }
+  void planner_heartbeat() {
+    tt::fill_heartbeat(sim_now(), "tn-planner", tn_msgs::NODE_STATE_RUNNING, hb_seq_++, "test", hb_msg_);
+    (void)hb_pub_->publish(hb_msg_);
+  }
+  void command(tn_msgs::ControlMode mode, double thrust) {
+    tt::fill_control(sim_now(), thrust, Eigen::Vector3d::Zero(), mode, 0, cmd_msg_);
+    (void)control_pub_->publish(cmd_msg_);
+  }
+
+ private:
+  Probe() = default;
+  mutable std::mutex mu_;
+  TimeNs sim_now_ = 0;
+  bool running_ = false;
+  std::vector<Truth> truth_;
+  std::vector<std::string> tracker_details_;
+  std::string driver_detail_;
+  std::uint64_t clouds_ = 0, bad_clouds_ = 0, min_cloud_points_ = ~0ull;
+  double max_point_range_ = 0;
+  std::optional<tt::Subscriber<tn_msgs::Odometry>> truth_sub_;
+  std::optional<tt::Subscriber<tn_msgs::SimClock>> clock_sub_;
+  std::optional<tt::Subscriber<tn_msgs::Heartbeat>> hb_sub_;
+  std::optional<tt::Subscriber<tn_msgs::PointCloud>> cloud_sub_;
+  std::optional<tt::Publisher<tn_msgs::Trajectory>> traj_pub_;
+  std::optional<tt::Publisher<tn_msgs::Heartbeat>> hb_pub_;
+  std::optional<tt::Publisher<tn_msgs::ControlCommand>> control_pub_;
+  tn_msgs::Heartbeat hb_msg_;
+  tn_msgs::ControlCommand cmd_msg_;
+  std::uint64_t hb_seq_ = 0;
+};
+
+/// The number after `"key": ` in the line of `out` that starts with `tag` (NaN if absent).
+double summary_value(const std::string& out, const std::string& tag, const std::string& key) {
+  const auto line = out.find(tag + " {");
+  if (line == std::string::npos) return std::nan("");
+  const auto k = out.find("\"" + key + "\": ", line);
+  if (k == std::string::npos) return std::nan("");
+  return std::atof(out.c_str() + k + key.size() + 4);
+}
+
+class Daemons : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("tn_daemons_" + std::to_string(::getpid()) + "_" +
+                                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+    domain_ = tt::testing::test_domain(70);
+    profile_ = tt::testing::repo_path(tt::kShmProfileFile);
+    ASSERT_TRUE(std::filesystem::exists(TN_DRIVER)) << TN_DRIVER;
+    ASSERT_TRUE(std::filesystem::exists(TN_TRACKER)) << TN_TRACKER;
+    probe_ = Probe::create(domain_, profile_);
+    ASSERT_TRUE(probe_);
+  }
+  void TearDown() override {
+    if (HasFailure()) {
+      for (auto* c : {driver_.get(), tracker_.get()})
+        if (c) std::fprintf(stderr, "---- child stderr:\n%s\n---- stdout:\n%s\n", c->err().c_str(), c->out().c_str());
+    }
+    driver_.reset();
+    tracker_.reset();
+    probe_.reset();
+    std::error_code ec;
+    if (!HasFailure()) std::filesystem::remove_all(dir_, ec);
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::vector<std::string> common() const {
+    return {"--profile", profile_,
+            "--domain",  std::to_string(domain_),
+            "--vehicle", tt::testing::repo_path("config/vehicle.yaml")};
+  }
+  void start_driver(std::vector<std::string> extra) {
+    std::vector<std::string> a = {TN_DRIVER, "--config", tt::testing::repo_path("config/driver.yaml"), "--rate-factor",
+                                  std::to_string(kRate)};
+    for (auto& s : common()) a.push_back(s);
+    for (auto& s : extra) a.push_back(s);
+    driver_ = std::make_unique<ChildProcess>(a, path("driver.out"), path("driver.err"));
+    ASSERT_TRUE(driver_->started());
+  }
+  void start_tracker() {
+    std::vector<std::string> a = {TN_TRACKER, "--config", tt::testing::repo_path("config/tracker.yaml")};
+    for (auto& s : common()) a.push_back(s);
+    tracker_ = std::make_unique<ChildProcess>(a, path("tracker.out"), path("tracker.err"));
+    ASSERT_TRUE(tracker_->started());
+  }
+  /// A walled room around the flight volume (the LiDAR sees it; the body must not touch it).
+  std::string room_world() {
+    const std::string p = path("room.stl");
+    map::Aabb box{Eigen::Vector3d(-2, -2, 0), Eigen::Vector3d(4, 3, 2.5)};
+    EXPECT_TRUE(map::save_stl(p, map::make_room(box)).ok());
+    return p;
+  }
+  /// Waits (calling `tick` every ~50 ms wall) until the sim clock reaches `t_s`; false on timeout.
+  template <typename Tick>
+  bool wait_sim(double t_s, double timeout_s, Tick&& tick) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < deadline) {
+      tick();
+      if (probe_->running() && probe_->sim_now() >= s_to_ns(t_s)) return true;
+      if (driver_ && !driver_->running()) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+  bool wait_sim(double t_s, double timeout_s) {
+    return wait_sim(t_s, timeout_s, [] {});
+  }
+  /// SIGTERM the tracker then the driver; both must exit 0; then no port file of the domain may remain.
+  void stop_all() {
+    for (auto* c : {tracker_.get(), driver_.get()}) {
+      if (!c) continue;
+      c->signal(SIGTERM);
+      const auto code = c->wait(20);
+      ASSERT_TRUE(code.has_value()) << "did not exit within 20 s of SIGTERM";
+      EXPECT_EQ(*code, 0);
+    }
+    probe_.reset();
+    const int base = 7400 + 250 * domain_;
+    std::vector<std::string> left;
+    for (int i = 0; i < 40; ++i) {  // Fast DDS releases port files asynchronously: allow 2 s
+      left.clear();
+      std::error_code ec;
+      for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+        const std::string n = e.path().filename().string();
+        const auto pos = n.find("fastrtps_port");
+        if (pos == std::string::npos) continue;
+        const int port = std::atoi(n.c_str() + pos + 13);
+        if (port >= base && port < base + 250 && n.find(".lock") == std::string::npos) left.push_back(n);
+      }
+      if (left.empty()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    EXPECT_TRUE(left.empty()) << left.size() << " port files left, e.g. " << (left.empty() ? "" : left[0]);
+  }
+
+  std::filesystem::path dir_;
+  int domain_ = 0;
+  std::string profile_;
+  std::unique_ptr<Probe> probe_;
+  std::unique_ptr<ChildProcess> driver_, tracker_;
+};
+
+TEST_F(Daemons, ZeroThrustFreeFallsAtG) {
+  start_driver({"--start", "0,0,40"});
+  auto disarmed = [&] { probe_->command(tn_msgs::CONTROL_MODE_DISARMED, 0.0); };
+  ASSERT_TRUE(wait_sim(1.6, 40, disarmed)) << "sim clock did not reach 1.6 s";
+  const std::vector<Truth> truth = probe_->truth();
+  // With linear drag k: d/dt (v_z + k·z) = −g exactly; skip the first 0.3 s (thrust decay, τ = 30 ms).
+  const double k = VehicleConfig{}.drag_coeff_per_s;
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const auto& s : truth) {
+    const double t = ns_to_s(s.t);
+    if (t < 0.3 || t > 1.6) continue;
+    const double y = s.v.z() + k * s.p.z();
+    n += 1;
+    sx += t;
+    sy += y;
+    sxx += t * t;
+    sxy += t * y;
+  }
+  ASSERT_GT(n, 80) << "ground-truth samples in [0.3, 1.6] s";
+  const double a = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  std::printf("free fall: a_z + k v_z = %.5f m/s^2 (g = %.2f), %d samples\n", a, kGravity, static_cast<int>(n));
+  EXPECT_NEAR(a, -kGravity, 0.01 * kGravity);
+  stop_all();
+  EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "contacts"), 0.0);
+}
+
+TEST_F(Daemons, TrackerHoldsHoverWithoutTrajectory) {
+  start_driver({"--world", room_world(), "--start", "0,0,1"});
+  start_tracker();
+  ASSERT_TRUE(wait_sim(3.6, 60)) << "sim clock did not reach 3.6 s";
+  double max_dz = 0, max_dxy = 0;
+  int n = 0;
+  for (const auto& s : probe_->truth()) {
+    if (ns_to_s(s.t) < 0.5 || ns_to_s(s.t) > 3.5) continue;
+    max_dz = std::max(max_dz, std::abs(s.p.z() - 1.0));
+    max_dxy = std::max(max_dxy, s.p.head<2>().norm());
+    ++n;
+  }
+  std::printf("hover: max |dz| %.4f m, max |dxy| %.4f m over %d samples\n", max_dz, max_dxy, n);
+  EXPECT_GT(n, 250);
+  EXPECT_LT(max_dz, 0.1);
+  EXPECT_LT(max_dxy, 0.1);
+  EXPECT_TRUE(probe_->tracker_said("mode=BRAKE_HOVER"));
+  EXPECT_NE(probe_->driver_detail().find("cmd=live"), std::string::npos) << probe_->driver_detail();
+  stop_all();
+  EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "contacts"), 0.0);
+  EXPECT_EQ(summary_value(tracker_->out(), "TRACKER", "traj_received"), 0.0);
+  EXPECT_GT(summary_value(tracker_->out(), "TRACKER", "commands"), 300.0);
+}
+
+TEST_F(Daemons, FollowsPublishedTrajectoryWithoutContact) {
+  start_driver({"--world", room_world(), "--start", "0,0,1"});
+  start_tracker();
+  auto planner = [&] { probe_->planner_heartbeat(); };
+  ASSERT_TRUE(wait_sim(0.5, 40, planner)) << "sim clock did not reach 0.5 s";
+
+  const Eigen::Vector3d a(0, 0, 1), b(1.8, 0.8, 1.2);  // 1.98 m
+  const double T = 3.0;
+  traj::State sa, sb;
+  sa.p = a;
+  sb.p = b;
+  const traj::Trajectory ref({traj::min_snap_fixed_time(sa, sb, T)});
+  tt::TrajectoryMeta meta;
+  meta.stamp_ns = probe_->sim_now();
+  meta.plan_id = 1;
+  meta.start_time_ns = probe_->sim_now() + s_to_ns(0.6);
+
+  // First a malformed one: the tracker must drop and count it.
+  auto bad = tt::to_msg(ref, meta);
+  ASSERT_TRUE(bad.ok()) << bad.status().to_string();
+  bad->pieces()[0].duration_s(-1.0);
+  ASSERT_TRUE(probe_->publish_trajectory(*bad).ok());
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+  while (!probe_->tracker_said("traj_invalid=1") && std::chrono::steady_clock::now() < deadline) {
+    planner();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(probe_->tracker_said("traj_invalid=1"));
+
+  meta.stamp_ns = probe_->sim_now();
+  meta.start_time_ns = probe_->sim_now() + s_to_ns(0.6);
+  const TimeNs t0 = meta.start_time_ns;
+  auto good = tt::to_msg(ref, meta);
+  ASSERT_TRUE(good.ok());
+  ASSERT_TRUE(probe_->publish_trajectory(*good).ok());
+  ASSERT_TRUE(wait_sim(ns_to_s(t0) + T + 1.5, 60, planner)) << "sim clock did not reach the end";
+
+  const std::vector<Truth> truth = probe_->truth();
+  double se = 0;
+  int n = 0;
+  for (const auto& s : truth) {
+    const double t = ns_to_s(s.t - t0);
+    if (t < 0 || t > T + 1.0) continue;
+    se += (s.p - ref.position(std::min(t, T))).squaredNorm();
+    ++n;
+  }
+  ASSERT_GT(n, 300);
+  const double rms = std::sqrt(se / n);
+  const Truth& last = truth.back();
+  std::printf("trajectory: RMS %.4f m over %d samples, end error %.4f m, end speed %.4f m/s, %llu scans\n", rms, n,
+              (last.p - b).norm(), last.v.norm(), static_cast<unsigned long long>(probe_->clouds()));
+  EXPECT_LT(rms, 0.10);
+  EXPECT_LT((last.p - b).norm(), 0.05);
+  EXPECT_LT(last.v.norm(), 0.1);
+  EXPECT_TRUE(probe_->tracker_said("mode=TRACKING"));
+  EXPECT_TRUE(probe_->tracker_said("traj_ok=1"));
+  // LiDAR: scans of the room, in the sensor frame (no return beyond the room's diagonal).
+  EXPECT_GT(probe_->clouds(), 20u);
+  EXPECT_EQ(probe_->bad_clouds(), 0u);
+  EXPECT_GT(probe_->min_cloud_points(), 5000u);
+  EXPECT_LT(probe_->max_point_range(), 8.0);
+  EXPECT_NE(probe_->driver_detail().find("contacts=0"), std::string::npos) << probe_->driver_detail();
+  stop_all();
+  EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "contacts"), 0.0);
+  EXPECT_EQ(summary_value(tracker_->out(), "TRACKER", "traj_invalid"), 1.0);
+  EXPECT_EQ(summary_value(tracker_->out(), "TRACKER", "traj_accepted"), 1.0);
+  EXPECT_EQ(summary_value(tracker_->out(), "TRACKER", "no_odometry"), 0.0);
+}
+
+}  // namespace
+}  // namespace tn::itest

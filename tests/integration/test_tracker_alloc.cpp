@@ -1,0 +1,69 @@
+// TrackerCore::step does not allocate in steady state (hover and tracking): global operator new is
+// counted in this binary. The closed loop is in-process (DriverCore as the plant).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "closed_loop.hpp"
+#include "tn/trajectory/lqmt.hpp"
+
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace tn::itest {
+namespace {
+
+TEST(TrackerNoAllocation, StepInHoverAndTracking) {
+  const VehicleConfig veh;
+  auto driver = sim::DriverCore::create(veh, quiet_driver_options({0, 0, 1}), {});
+  auto tracker = control::TrackerCore::create(veh, {});
+  ASSERT_TRUE(driver.ok() && tracker.ok());
+  LoopSink sink(&*tracker);
+  run_loop(*driver, &*tracker, sink, 0.3);  // warm-up in hover
+  traj::State a, b;
+  a.p = {0, 0, 1};
+  b.p = {2, 0, 1};
+  const traj::Trajectory ref({traj::min_snap_fixed_time(a, b, 3.0)});
+  ASSERT_EQ(tracker->submit({1, driver->now() + s_to_ns(0.2), true, ref}, driver->now()),
+            control::SubmitResult::kAccepted);
+  run_loop(*driver, &*tracker, sink, 0.5);  // promotion and the MPC's new reference happen here
+
+  // Now count only the tracker's steps (the plant runs between them, uncounted).
+  long counted = 0;
+  int steps = 0;
+  for (int i = 0; i < 300; ++i) {  // 3 s: tracking, the end of the trajectory, then hover
+    tracker->planner_heartbeat(driver->now());
+    const long before = g_allocations.load();
+    const control::TrackerOutput& out = tracker->step(driver->now());
+    counted += g_allocations.load() - before;
+    ++steps;
+    ASSERT_TRUE(out.valid);
+    sim::DriverCommand c;
+    c.thrust_mps2 = out.thrust_mps2;
+    c.body_rates_radps = out.body_rate_radps;
+    driver->command(c);
+    for (int k = 0; k < 10; ++k) driver->step(sink);
+  }
+  EXPECT_EQ(counted, 0) << "allocations in " << steps << " steps";
+  EXPECT_EQ(tracker->output().mode, control::Mode::kBrakeHover);
+  void* probe = ::operator new(32);  // the counter works
+  ::operator delete(probe);
+  EXPECT_GT(g_allocations.load(), 0);
+}
+
+}  // namespace
+}  // namespace tn::itest
