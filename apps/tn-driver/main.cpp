@@ -75,6 +75,7 @@ std::string resolve_path(const std::string& p) {
 struct CommandSlot {
   std::mutex mu;
   tn::sim::DriverCommand cmd;
+  tn::TimeNs stamp_ns = 0;  ///< The command's header stamp (the tracker's tn clock = sim time).
   std::uint64_t seq = 0;
 };
 
@@ -258,6 +259,7 @@ int main(int argc, char** argv) {
     slot.cmd.mode = to_mode(m.mode());
     slot.cmd.thrust_mps2 = m.thrust_mps2();
     slot.cmd.body_rates_radps = tt::from_msg(m.body_rates());
+    slot.stamp_ns = m.header().stamp_ns();
     ++slot.seq;
   };
   auto control_sub = tt::Subscriber<tn_msgs::ControlCommand>::create(*dp, tt::topics::kControl, copt);
@@ -267,11 +269,20 @@ int main(int argc, char** argv) {
   tn::apply_realtime(opt.realtime, "tn-driver sim loop");
 
   std::uint64_t seen_seq = 0;
+  double latency_sum_s = 0, latency_max_s = 0;
+  std::uint64_t latency_n = 0;
   auto take_command = [&]() -> bool {
     std::lock_guard<std::mutex> lock(slot.mu);
     if (slot.seq == seen_seq) return false;
     seen_seq = slot.seq;
     core->command(slot.cmd);
+    // Sim time from the tracker's cycle to the command taking effect here (both run on the sim clock).
+    const double latency_s = tn::ns_to_s(core->now() - slot.stamp_ns);
+    if (latency_s >= 0 && latency_s < 10) {
+      latency_sum_s += latency_s;
+      latency_max_s = std::max(latency_max_s, latency_s);
+      ++latency_n;
+    }
     return true;
   };
 
@@ -367,12 +378,14 @@ int main(int argc, char** argv) {
   std::printf(
       "DRIVER {\"sim_time_s\": %.3f, \"wall_time_s\": %.3f, \"contacts\": %zu, \"commands\": %llu, "
       "\"invalid_commands\": %llu, \"stale_episodes\": %llu, \"slowdowns\": %llu, \"imu\": %llu, \"odometry\": %llu, "
-      "\"lidar\": %llu, \"ground_truth\": %llu}\n",
+      "\"lidar\": %llu, \"ground_truth\": %llu, \"command_latency_mean_ms\": %.2f, "
+      "\"command_latency_max_ms\": %.2f}\n",
       sim_s, wall_s, contacts.size(), static_cast<unsigned long long>(st.commands),
       static_cast<unsigned long long>(control_sub->stats().invalid), static_cast<unsigned long long>(st.stale_episodes),
       static_cast<unsigned long long>(lag_resets), static_cast<unsigned long long>(st.imu),
       static_cast<unsigned long long>(st.odometry), static_cast<unsigned long long>(st.lidar),
-      static_cast<unsigned long long>(st.ground_truth));
+      static_cast<unsigned long long>(st.ground_truth),
+      latency_n ? 1e3 * latency_sum_s / static_cast<double>(latency_n) : 0.0, 1e3 * latency_max_s);
   std::fflush(stdout);
   return 0;
 }

@@ -365,14 +365,16 @@ int main(int argc, char** argv) {
       "TRACKER {\"cycles\": %llu, \"commands\": %llu, \"no_odometry\": %llu, \"traj_received\": %llu, "
       "\"traj_invalid\": %llu, \"traj_accepted\": %llu, \"traj_rejected\": %llu, \"planner_heartbeats\": %llu, "
       "\"mode_changes\": %llu, \"qp_not_solved\": %llu, \"loop_p50_us\": %.1f, \"loop_p99_us\": %.1f, "
-      "\"loop_max_us\": %.1f, \"max_tracking_error_m\": %.4f}\n",
+      "\"loop_max_us\": %.1f, \"max_tracking_error_m\": %.4f, \"odometry_age_mean_ms\": %.2f, "
+      "\"odometry_age_max_ms\": %.2f}\n",
       static_cast<unsigned long long>(st.steps), static_cast<unsigned long long>(st.commands),
       static_cast<unsigned long long>(st.no_odometry), static_cast<unsigned long long>(traj_received),
       static_cast<unsigned long long>(traj_sub->stats().invalid),
       static_cast<unsigned long long>(st.trajectories_accepted),
       static_cast<unsigned long long>(st.trajectories_rejected), static_cast<unsigned long long>(st.planner_heartbeats),
       static_cast<unsigned long long>(st.mode_changes), static_cast<unsigned long long>(st.qp_not_solved), p50, p99,
-      times.max(), st.max_position_error_m);
+      times.max(), st.max_position_error_m,
+      st.commands ? 1e3 * st.odometry_age_sum_s / static_cast<double>(st.commands) : 0.0, 1e3 * st.max_odometry_age_s);
   std::fflush(stdout);
   return 0;
 }

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -226,8 +227,8 @@ class Daemons : public ::testing::Test {
     driver_ = std::make_unique<ChildProcess>(a, path("driver.out"), path("driver.err"));
     ASSERT_TRUE(driver_->started());
   }
-  void start_tracker() {
-    std::vector<std::string> a = {TN_TRACKER, "--config", tt::testing::repo_path("config/tracker.yaml")};
+  void start_tracker(const std::string& config = tt::testing::repo_path("config/tracker.yaml")) {
+    std::vector<std::string> a = {TN_TRACKER, "--config", config};
     for (auto& s : common()) a.push_back(s);
     tracker_ = std::make_unique<ChildProcess>(a, path("tracker.out"), path("tracker.err"));
     ASSERT_TRUE(tracker_->started());
@@ -262,6 +263,7 @@ class Daemons : public ::testing::Test {
       const auto code = c->wait(20);
       ASSERT_TRUE(code.has_value()) << "did not exit within 20 s of SIGTERM";
       EXPECT_EQ(*code, 0);
+      std::printf("%s", c->out().c_str());  // the DRIVER / TRACKER summary lines
     }
     probe_.reset();
     const int base = 7400 + 250 * domain_;
@@ -316,8 +318,16 @@ TEST_F(Daemons, ZeroThrustFreeFallsAtG) {
 }
 
 TEST_F(Daemons, TrackerHoldsHoverWithoutTrajectory) {
+  // This one runs the tracker's control loop with real-time priority on (SCHED_FIFO 80 where the
+  // OS permits; otherwise one log line and the normal scheduler).
+  std::string yaml = ChildProcess::slurp(tt::testing::repo_path("config/tracker.yaml"));
+  const auto pos = yaml.find("enabled: false");
+  ASSERT_NE(pos, std::string::npos);
+  yaml.replace(pos, 14, "enabled: true ");
+  const std::string config = path("tracker-rt.yaml");
+  std::ofstream(config) << yaml;
   start_driver({"--world", room_world(), "--start", "0,0,1"});
-  start_tracker();
+  start_tracker(config);
   ASSERT_TRUE(wait_sim(3.6, 60)) << "sim clock did not reach 3.6 s";
   double max_dz = 0, max_dxy = 0;
   int n = 0;
@@ -333,8 +343,22 @@ TEST_F(Daemons, TrackerHoldsHoverWithoutTrajectory) {
   EXPECT_LT(max_dxy, 0.1);
   EXPECT_TRUE(probe_->tracker_said("mode=BRAKE_HOVER"));
   EXPECT_NE(probe_->driver_detail().find("cmd=live"), std::string::npos) << probe_->driver_detail();
+
+  // The tracker goes away: the driver's failsafe levels at hover thrust for 0.5 s, then descends.
+  tracker_->signal(SIGTERM);
+  ASSERT_TRUE(tracker_->wait(20).has_value());
+  const double t_stop = ns_to_s(probe_->sim_now());
+  ASSERT_TRUE(wait_sim(t_stop + 1.2, 30));
+  EXPECT_NE(probe_->driver_detail().find("cmd=stale-descend"), std::string::npos) << probe_->driver_detail();
+  double z_hold_min = 1e9;
+  for (const auto& s : probe_->truth())
+    if (ns_to_s(s.t) > t_stop && ns_to_s(s.t) < t_stop + 0.5) z_hold_min = std::min(z_hold_min, s.p.z());
+  EXPECT_GT(z_hold_min, 0.9);  // held (about) its altitude during the hover hold
+
   stop_all();
+  EXPECT_NE(tracker_->err().find("realtime: SCHED_FIFO"), std::string::npos) << tracker_->err();
   EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "contacts"), 0.0);
+  EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "stale_episodes"), 1.0);
   EXPECT_EQ(summary_value(tracker_->out(), "TRACKER", "traj_received"), 0.0);
   EXPECT_GT(summary_value(tracker_->out(), "TRACKER", "commands"), 300.0);
 }

@@ -121,7 +121,11 @@ const TrackerOutput& TrackerCore::step(TimeNs now) {
   out_.position_error_m = c.position_error_m;
   out_.qp_status = c.qp.status;
   out_.qp_iterations = c.qp.iterations;
-  if (c.valid) ++stats_.commands;
+  if (c.valid) {
+    ++stats_.commands;
+    stats_.odometry_age_sum_s += odom_age_s;
+    stats_.max_odometry_age_s = std::max(stats_.max_odometry_age_s, odom_age_s);
+  }
   if (c.qp.status != QpStatus::kSolved) ++stats_.qp_not_solved;
   if (so.mode == Mode::kTracking)
     stats_.max_position_error_m = std::max(stats_.max_position_error_m, c.position_error_m.norm());

@@ -83,6 +83,8 @@ struct TrackerStats {
   std::uint64_t qp_not_solved = 0;  ///< QP ended without kSolved (the command is still the best iterate).
   std::uint64_t mode_changes = 0;
   double max_position_error_m = 0;  ///< Largest |p − p_ref| while tracking [m].
+  double odometry_age_sum_s = 0;    ///< Σ over commands of (now − odometry stamp) [s] (mean = sum / commands).
+  double max_odometry_age_s = 0;    ///< Largest odometry age used for a command [s].
 };
 
 class TrackerCore {
