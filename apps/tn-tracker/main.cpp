@@ -15,6 +15,7 @@
 // callbacks copy into fixed slots, the loop reuses one command message.
 // While the sim clock is paused (rate_factor 0) the last command is re-sent at every clock sample,
 // so a best-effort command lost before the driver matched cannot stall the start.
+// A sim clock that goes back by more than 0.1 s is a new simulation: the tracker resets itself.
 // At exit it prints one line on stdout:
 //   TRACKER {"cycles": …, "commands": …, "traj_received": …, "traj_invalid": …, "traj_accepted": …,
 //            "loop_p50_us": …, "loop_p99_us": …, "loop_max_us": …, "max_tracking_error_m": …}
@@ -80,6 +81,7 @@ struct Inbox {
   tn::TimeNs clock_ns = 0;
   double rate_factor = 0;
   std::uint64_t clock_seq = 0;
+  bool clock_restarted = false;  ///< The clock went back by more than 0.1 s: a new simulation.
   // state
   tc::OdometryInput odom;
   std::uint64_t odom_seq = 0;
@@ -177,7 +179,11 @@ int main(int argc, char** argv) {
   clock_opt.on_sample = [&](const tn_msgs::SimClock& m, const tt::ReceiveInfo&) {
     {
       std::lock_guard<std::mutex> lock(in.mu);
-      if (m.stamp_ns() < in.clock_ns) return;  // best effort may reorder: time never goes back
+      if (m.stamp_ns() + tn::kNsPerSec / 10 < in.clock_ns) {
+        in.clock_restarted = true;  // a new simulation (driver restarted)
+      } else if (m.stamp_ns() < in.clock_ns) {
+        return;  // best effort may reorder: time never goes back
+      }
       in.clock_ns = m.stamp_ns();
       in.rate_factor = m.rate_factor();
       ++in.clock_seq;
@@ -276,13 +282,20 @@ int main(int argc, char** argv) {
     tn::TimeNs imu_stamp = 0;
     Eigen::Vector3d gyro;
     double rate_factor = 0;
-    bool new_clock = false;
+    bool new_clock = false, restarted = false;
     {
       std::unique_lock<std::mutex> lock(in.mu);
       in.cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return in.clock_seq != seen_clock; });
       new_clock = in.clock_seq != seen_clock;
       seen_clock = in.clock_seq;
       rate_factor = in.rate_factor;
+      restarted = in.clock_restarted;
+      in.clock_restarted = false;
+      if (restarted) {  // drop what belongs to the old simulation
+        in.trajectory.reset();
+        seen_odom = in.odom_seq;
+        seen_imu = in.imu_seq;
+      }
       if (in.trajectory) {
         traj = std::move(in.trajectory);
         in.trajectory.reset();
@@ -303,6 +316,12 @@ int main(int argc, char** argv) {
       }
     }
     const tn::TimeNs now = clock.now();
+    if (restarted) {
+      tn::log::warn("sim clock went back to t = ", tn::ns_to_s(now), " s: a new simulation, tracker reset");
+      core->reset();
+      first_tick = true;
+      have_command = false;
+    }
     if (planner_hb > 0) core->planner_heartbeat(now);
     if (traj) {
       const std::uint64_t id = traj->plan_id;

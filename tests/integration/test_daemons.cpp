@@ -109,6 +109,13 @@ class Probe {
     return p;
   }
 
+  /// Forgets the clock, the recorded ground truth and the clouds (before a new simulation).
+  void reset_recording() {
+    std::lock_guard<std::mutex> lock(mu_);
+    sim_now_ = 0;
+    running_ = false;
+    truth_.clear();
+  }
   TimeNs sim_now() const {
     std::lock_guard<std::mutex> lock(mu_);
     return sim_now_;
@@ -361,6 +368,28 @@ TEST_F(Daemons, TrackerHoldsHoverWithoutTrajectory) {
   EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "stale_episodes"), 1.0);
   EXPECT_EQ(summary_value(tracker_->out(), "TRACKER", "traj_received"), 0.0);
   EXPECT_GT(summary_value(tracker_->out(), "TRACKER", "commands"), 300.0);
+}
+
+TEST_F(Daemons, TrackerResetsWhenTheSimulationRestarts) {
+  start_driver({"--start", "0,0,1"});
+  start_tracker();
+  ASSERT_TRUE(wait_sim(1.5, 40));
+  driver_->signal(SIGTERM);
+  ASSERT_EQ(driver_->wait(20), std::optional<int>(0));
+  probe_->reset_recording();
+  start_driver({"--start", "1,-1,1.5"});
+  ASSERT_TRUE(wait_sim(2.0, 40)) << "the new simulation did not start (no command from the tracker?)";
+  double max_err = 0;
+  int n = 0;
+  for (const auto& s : probe_->truth())
+    if (ns_to_s(s.t) > 0.5) {
+      max_err = std::max(max_err, (s.p - Eigen::Vector3d(1, -1, 1.5)).norm());
+      ++n;
+    }
+  EXPECT_GT(n, 100);
+  EXPECT_LT(max_err, 0.1);  // holds the new start, not the old hover point
+  stop_all();
+  EXPECT_NE(tracker_->err().find("tracker reset"), std::string::npos) << tracker_->err();
 }
 
 TEST_F(Daemons, FollowsPublishedTrajectoryWithoutContact) {

@@ -62,6 +62,16 @@ SubmitResult TrackerCore::submit(PlannedTrajectory trajectory, TimeNs now) {
   return r;
 }
 
+void TrackerCore::reset() {
+  if (auto sup = Supervisor::create(opt_.supervisor)) sup_ = std::move(*sup);  // validated in create()
+  mpc_.clear_reference();
+  mpc_.reset();
+  has_odom_ = false;
+  has_imu_ = false;
+  stepped_ = false;
+  out_ = TrackerOutput{};
+}
+
 void TrackerCore::planner_heartbeat(TimeNs now) {
   sup_.heartbeat(now);
   ++stats_.planner_heartbeats;

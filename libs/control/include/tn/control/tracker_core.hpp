@@ -100,6 +100,9 @@ class TrackerCore {
 
   /// One control cycle at `now` (non-decreasing). No heap allocation.
   const TrackerOutput& step(TimeNs now);
+  /// Forgets everything (trajectories, state, warm start): for a clock that restarted (a new
+  /// simulation). Allocates.
+  void reset();
 
   TimeNs period_ns() const { return period_ns_; }
   bool has_odometry() const { return has_odom_; }
