@@ -1,4 +1,11 @@
 # tn-driver: the LiDAR/IMU shim; backend `sim` runs tn::sim (DriverCore) paced against the steady clock.
+if(NOT TARGET tn::sim OR NOT TARGET tn::transport OR NOT TARGET tn::map)
+  return()  # a library left out with TN_EXCLUDE
+endif()
 tn_add_executable(tn-driver SOURCES main.cpp ${PROJECT_SOURCE_DIR}/apps/tn/args.cpp
                   DEPS tn::sim tn::transport tn::map)
 target_include_directories(tn-driver PRIVATE ${PROJECT_SOURCE_DIR}/apps/tn)
+if(TARGET PkgConfig::SYSTEMD)  # sd_notify READY / WATCHDOG / STOPPING
+  target_link_libraries(tn-driver PRIVATE PkgConfig::SYSTEMD)
+  target_compile_definitions(tn-driver PRIVATE TN_HAVE_SYSTEMD=1)
+endif()

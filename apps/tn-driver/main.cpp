@@ -27,6 +27,10 @@
 #include <string>
 #include <thread>
 
+#if TN_HAVE_SYSTEMD
+#include <systemd/sd-daemon.h>
+#endif
+
 #include "args.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
@@ -47,6 +51,15 @@ namespace {
 namespace tt = tn::transport;
 using SteadyTime = std::chrono::steady_clock::time_point;
 constexpr const char* kNode = "tn-driver";
+
+/// systemd notification (READY=1, WATCHDOG=1, STOPPING=1, STATUS=...); a no-op outside systemd.
+void notify(const char* state) {
+#if TN_HAVE_SYSTEMD
+  sd_notify(0, state);
+#else
+  (void)state;
+#endif
+}
 
 int fail(int code, const tn::Status& s) {
   std::fprintf(stderr, "tn-driver: %s\n", s.message().c_str());
@@ -295,10 +308,13 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(core->stats().commands));
     tt::fill_heartbeat(core->now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
+    notify("WATCHDOG=1");
   };
   const auto hb_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(opt.heartbeat_period_s));
   SteadyTime next_hb = std::chrono::steady_clock::now();
+
+  notify("READY=1");
 
   // --- paused until the first command
   if (opt.wait_for_first_command) {
@@ -356,6 +372,7 @@ int main(int argc, char** argv) {
     }
     std::this_thread::sleep_until(std::min(wall_of(core->now() + h), wall_now + std::chrono::milliseconds(20)));
   }
+  notify("STOPPING=1");
   heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
   // --- summary

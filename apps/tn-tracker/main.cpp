@@ -31,6 +31,10 @@
 #include <string>
 #include <vector>
 
+#if TN_HAVE_SYSTEMD
+#include <systemd/sd-daemon.h>
+#endif
+
 #include "args.hpp"
 #include "tn/control/tracker_core.hpp"
 #include "tn/core/clock.hpp"
@@ -51,6 +55,15 @@ namespace {
 namespace tt = tn::transport;
 namespace tc = tn::control;
 constexpr const char* kNode = "tn-tracker";
+
+/// systemd notification (READY=1, WATCHDOG=1, STOPPING=1, STATUS=...); a no-op outside systemd.
+void notify(const char* state) {
+#if TN_HAVE_SYSTEMD
+  sd_notify(0, state);
+#else
+  (void)state;
+#endif
+}
 
 int fail(int code, const tn::Status& s) {
   std::fprintf(stderr, "tn-tracker: %s\n", s.message().c_str());
@@ -245,6 +258,8 @@ int main(int argc, char** argv) {
   if (opt.realtime.enabled)
     tn::log::info("realtime: SCHED_FIFO ", rt.fifo ? "on" : "refused", ", priority ", opt.realtime.priority);
 
+  notify("READY=1");
+
   // --- control loop
   tn_msgs::ControlCommand cmd_msg;
   tn_msgs::Heartbeat hb;
@@ -272,6 +287,7 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(st.trajectories_rejected), static_cast<unsigned long long>(st.steps));
     tt::fill_heartbeat(clock.now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
+    notify("WATCHDOG=1");
   };
 
   while (!(*stop)->requested()) {
@@ -370,6 +386,7 @@ int main(int argc, char** argv) {
       next_hb = std::max(next_hb + hb_period, wall);
     }
   }
+  notify("STOPPING=1");
   send_heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
   const auto& st = core->stats();

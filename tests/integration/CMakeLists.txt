@@ -1,5 +1,8 @@
 # Daemon tests. The cores of tn-driver and tn-tracker in one process (deterministic, label "unit"),
 # and the real processes over shared-memory DDS (label "integration", run one at a time).
+if(NOT TARGET tn::sim OR NOT TARGET tn::control)
+  return()  # a library left out with TN_EXCLUDE
+endif()
 tn_add_gtest(test_daemon_cores
   SOURCES test_daemon_cores.cpp
   DEPS tn::sim tn::control
