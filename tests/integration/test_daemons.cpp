@@ -5,6 +5,7 @@
 //   - a verified 2 m rest-to-rest trajectory published on tn/trajectory is flown within 10 cm RMS
 //     and ends at its end, with no contact in a walled room; an invalid one before it is dropped
 //     and counted; LiDAR scans of the room arrive in the sensor frame;
+//   - a body started against a wall is reported as one contact episode (log, heartbeat, summary);
 //   - SIGTERM ends both with exit 0 and no /dev/shm port files of the domain left behind.
 // The simulator runs at rate_factor 0.5 so a loaded 2-core machine keeps up.
 #include <gtest/gtest.h>
@@ -322,6 +323,23 @@ TEST_F(Daemons, ZeroThrustFreeFallsAtG) {
   EXPECT_NEAR(a, -kGravity, 0.01 * kGravity);
   stop_all();
   EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "contacts"), 0.0);
+}
+
+TEST_F(Daemons, ContactWithTheWallIsReportedAndCounted) {
+  // Started 0.15 m from the room's x = 4 wall (body radius 0.25 m), held at hover thrust by the test.
+  start_driver({"--world", room_world(), "--start", "3.85,0,1"});
+  auto hover = [&] { probe_->command(tn_msgs::CONTROL_MODE_RATES, kGravity); };
+  ASSERT_TRUE(wait_sim(0.5, 30, hover));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (probe_->driver_detail().find("contacts=1") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    hover();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_NE(probe_->driver_detail().find("contacts=1"), std::string::npos) << probe_->driver_detail();
+  stop_all();
+  EXPECT_EQ(summary_value(driver_->out(), "DRIVER", "contacts"), 1.0);
+  EXPECT_NE(driver_->err().find("CONTACT #1"), std::string::npos) << driver_->err();
 }
 
 TEST_F(Daemons, TrackerHoldsHoverWithoutTrajectory) {
