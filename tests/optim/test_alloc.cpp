@@ -11,6 +11,9 @@ namespace {
 std::atomic<long> g_allocs{0};
 }
 
+// The replacements pair malloc with free; GCC's heuristic cannot see that once new is inlined.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   g_allocs.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
