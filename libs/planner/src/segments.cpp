@@ -56,31 +56,4 @@ std::vector<Segment> colliding_segments(const traj::Trajectory& global, const ma
   return out;
 }
 
-bool segment_free(const map::VoxelGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step_m) {
-  const double len = (b - a).norm();
-  const int n = std::max(1, static_cast<int>(std::ceil(len / step_m)));
-  for (int i = 0; i <= n; ++i) {
-    if (grid.occupied(Eigen::Vector3d(a + (b - a) * (static_cast<double>(i) / n)))) return false;
-  }
-  return true;
-}
-
-std::vector<Eigen::Vector3d> simplify_path(const std::vector<Eigen::Vector3d>& path, const map::VoxelGrid& grid,
-                                           double step_m, double max_leg_m) {
-  if (path.size() <= 2) return path;
-  std::vector<Eigen::Vector3d> out{path.front()};
-  std::size_t i = 0;
-  while (i + 1 < path.size()) {
-    // Extend the leg from vertex i while it stays free and shorter than max_leg_m.
-    std::size_t j = i + 1;
-    for (std::size_t k = i + 2; k < path.size(); ++k) {
-      if ((path[k] - path[i]).norm() > max_leg_m || !segment_free(grid, path[i], path[k], step_m)) break;
-      j = k;
-    }
-    out.push_back(path[j]);
-    i = j;
-  }
-  return out;
-}
-
 }  // namespace tn::planner::internal

@@ -27,13 +27,4 @@ struct SegmentOptions {
 std::vector<Segment> colliding_segments(const traj::Trajectory& global, const map::VoxelGrid& lrm_inflated,
                                         const SegmentOptions& opts);
 
-/// True when the straight segment a→b stays in free cells of `grid` (sampled every `step_m`).
-bool segment_free(const map::VoxelGrid& grid, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step_m);
-
-/// Greedy forward shortcut of a polyline: each leg runs from a kept vertex to the farthest next
-/// vertex reachable by a straight leg free in `grid` and no longer than `max_leg_m`.
-/// The first and last points are kept.
-std::vector<Eigen::Vector3d> simplify_path(const std::vector<Eigen::Vector3d>& path, const map::VoxelGrid& grid,
-                                           double step_m, double max_leg_m);
-
 }  // namespace tn::planner::internal
