@@ -27,6 +27,6 @@ verify:
   safety_margin: 0.04     # [m] >= covering radius of the obstacle cloud (5 cm sampling -> 3.75 cm)
 optim_se3:
   default_pieces_per_corridor: 2   # first attempt; the planner retries with 3 and 1
-  weights: {free_end: 1000, time: 128}  # free_end: pull of the free end states towards the path's direction; time: [1/s]
+  weights: {free_end: 1000, free_end_acc: 100, free_end_jerk: 10, time: 128}  # free_end*: pull of the free end states towards the reference v (along the path) and a = j = 0; time: [1/s]
 optim_r3:
   default_pieces_per_corridor: 2

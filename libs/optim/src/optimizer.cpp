@@ -106,7 +106,9 @@ Status OptimOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("weights.thrust", weight_thrust, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("weights.body_rate", weight_body_rate, nonneg, ""));
   TN_RETURN_IF_ERROR(node.get("body_rate_includes_yaw", body_rate_includes_yaw));
-  TN_RETURN_IF_ERROR(node.get("weights.free_end", weight_free_end, nonneg, ""));
+  TN_RETURN_IF_ERROR(node.get("weights.free_end", weight_free_end, nonneg, "1/(m/s)^2"));
+  TN_RETURN_IF_ERROR(node.get("weights.free_end_acc", weight_free_end_acc, nonneg, "1/(m/s^2)^2"));
+  TN_RETURN_IF_ERROR(node.get("weights.free_end_jerk", weight_free_end_jerk, nonneg, "1/(m/s^3)^2"));
   TN_RETURN_IF_ERROR(node.get("penalties_per_time", penalties_per_time));
   TN_RETURN_IF_ERROR(node.get("samples_per_piece", samples_per_piece, Range::Closed(2, 256)));
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, Range::Closed(0, 1), "m"));
@@ -398,9 +400,9 @@ double TrajectoryOptimizer::Impl::evaluate(const Eigen::VectorXd& x, Eigen::Vect
   // Free end states are pulled towards the caller's guess (v) and towards zero (a, j): without a
   // price on them the optimiser may buy a cheaper block with end states that the neighbouring
   // pieces cannot join (e.g. wind-up loops before a gap).
-  const double we[3] = {opt.weight_free_end, opt.weight_free_end * 1e-1, opt.weight_free_end * 1e-2};
+  const double we[3] = {opt.weight_free_end, opt.weight_free_end_acc, opt.weight_free_end_jerk};
   auto regularise = [&](int off, const traj::State& guess) {
-    if (off < 0 || opt.weight_free_end <= 0) return;
+    if (off < 0) return;
     const Eigen::Vector3d ref[3] = {guess.v, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
     for (int d = 0; d < 3; ++d) {
       const Eigen::Vector3d e = vaj_scale[d] * x.segment<3>(off + 3 * d) - ref[d];

@@ -54,6 +54,11 @@ struct Context {
     }
     return true;
   }
+  /// True if a body at p (any attitude: a ball of radius r plus the SE(3) optimiser's margin) is
+  /// inside the corridor: required at an SE(3) block's fixed end points.
+  bool holds_body(const corridor::Polytope& poly, const Vector3d& p) const {
+    return poly.max_violation(p) <= -(vehicle.radius_m + opts.optim_se3.corridor_margin_m + 0.01);
+  }
   double nominal_speed() const {
     return opts.nominal_speed_mps > 0 ? opts.nominal_speed_mps : 0.5 * vehicle.v_max_mps;
   }

@@ -172,7 +172,11 @@ Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int t
     int j = i;
     while (j + 1 <= to && c->poly.contains(q[j + 1], -0.02)) ++j;
     if (j == to) {
-      break;
+      // The block's end must hold the whole body, not only its centre: else one more corridor
+      // seeded at the end itself.
+      if (ctx.holds_body(c->poly, q[to])) break;
+      i = to;
+      continue;
     }
     i = std::max(j, i + 1);
   }
@@ -272,7 +276,7 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
         auto p3 = corridor::point_corridor(s.b(), ctx.maps.points, co);
         if (!p1 || !p2 || !p3) return Error(ErrorCode::kFailed, "line-seed corridors failed");
         // Lead-in from the block start (or the previous seed) to P1.
-        if (!p1->poly.contains(q[cursor], -0.02)) {
+        if (!(cursor == qb ? ctx.holds_body(p1->poly, q[cursor]) : p1->poly.contains(q[cursor], -0.02))) {
           std::vector<corridor::Polytope> lead;
           TN_RETURN_IF_ERROR(chain_along(ctx, q, cursor, std::max(cursor, ia - 1), lead));
           polys.insert(polys.end(), lead.begin(), lead.end());
@@ -282,7 +286,7 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
         polys.push_back(p3->poly);
         cursor = std::min(ib + 1, qe);
       }
-      if (!polys.back().contains(q[qe], -0.02)) {
+      if (!ctx.holds_body(polys.back(), q[qe])) {
         std::vector<corridor::Polytope> tail;
         TN_RETURN_IF_ERROR(chain_along(ctx, q, cursor, qe, tail));
         polys.insert(polys.end(), tail.begin(), tail.end());
@@ -362,14 +366,15 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   std::string why;
   const optim::OptimOptions& base = ctx.opts.optim_se3;
   const int k0 = std::max(1, base.default_pieces_per_corridor);
-  const std::array<std::pair<int, double>, 3> attempts = {
-      std::pair{k0, base.weight_free_end}, std::pair{k0 + 1, base.weight_free_end * 100.0},
-      std::pair{std::max(1, k0 - 1), base.weight_free_end * 10.0}};
+  const std::array<std::pair<int, double>, 3> attempts = {std::pair{k0, 1.0}, std::pair{k0 + 1, 100.0},
+                                                          std::pair{std::max(1, k0 - 1), 10.0}};
   bool solved = false;
   for (std::size_t k = 0; k < attempts.size() && !solved; ++k) {
     optim::OptimOptions oo = base;
     oo.default_pieces_per_corridor = attempts[k].first;
-    oo.weight_free_end = attempts[k].second;
+    oo.weight_free_end *= attempts[k].second;
+    oo.weight_free_end_acc *= attempts[k].second;
+    oo.weight_free_end_jerk *= attempts[k].second;
     prob.pieces_per_corridor.assign(polys.size(), attempts[k].first);
     prob.initial_waypoints = initial_waypoints(attempts[k].first);
     optim::OptimResult res;
@@ -501,8 +506,17 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       const std::vector<Vector3d> qd = internal::densify(dec->path, 0.25 * maps.hrm.resolution());
       auto block = solve_se3(ctx, qd, run_before, run_after);
       // The line seed's length decides where P1 and P3 sit; other lengths give other corridors.
+      const double range = options_.line_seed_range_m > 0 ? options_.line_seed_range_m : 2 * vehicle_.radius_m;
+      const auto seeds0 = internal::line_seeds(qd, maps.hrm_raw, range, options_.min_line_seed_m);
       for (const double len : {0.4, 0.9}) {
         if (block || len == options_.min_line_seed_m) continue;
+        // Only when the other length changes a seed (else the same corridors fail again).
+        const auto seeds1 = internal::line_seeds(qd, maps.hrm_raw, range, len);
+        const bool same = seeds1.size() == seeds0.size() &&
+                          std::equal(seeds0.begin(), seeds0.end(), seeds1.begin(), [](const auto& x, const auto& y) {
+                            return (x.a() - y.a()).norm() < 1e-6 && (x.b() - y.b()).norm() < 1e-6;
+                          });
+        if (same) continue;
         PlannerOptions alt = options_;
         alt.min_line_seed_m = len;
         Context alt_ctx{maps, vehicle_, alt, result};

@@ -79,8 +79,11 @@ struct OptimOptions {
   double weight_jerk = 1e3;          ///< Per (m/s³)·s.
   double weight_thrust = 1e4;        ///< Per (m/s²)·s.
   double weight_body_rate = 1e4;
-  /// Free end states: w·|v − v_guess|² + 0.1·w·|a|² + 0.01·w·|j|² (per (m/s)², ...), ≥ 0.
-  double weight_free_end = 100.0;     ///< Per (rad/s)·s.
+  /// Free end states (free_head_vaj / free_tail_vaj) are pulled towards the guess:
+  /// weight_free_end·|v − v_guess|² + weight_free_end_acc·|a|² + weight_free_end_jerk·|j|².
+  double weight_free_end = 100.0;      ///< Per (m/s)².
+  double weight_free_end_acc = 10.0;   ///< Per (m/s²)².
+  double weight_free_end_jerk = 1.0;   ///< Per (m/s³)².
   // --- penalty shape and integration
   int samples_per_piece = 16;           ///< Trapezoid intervals per piece, [2, 256].
   double corridor_margin_m = 0.02;      ///< Safety margin: faces are b − margin [m], [0, 1].
