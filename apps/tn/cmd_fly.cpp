@@ -1,0 +1,638 @@
+// `tn fly`: one SITL flight of the four daemons (tn-driver, tn-mapper, tn-planner, tn-tracker) as
+// real processes over DDS, observed from this process's own participant; writes what happened and
+// one machine-readable summary. scripts/demo.sh and the integration test run it.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "args.hpp"
+#include "command.hpp"
+#include "tn/core/clock.hpp"
+#include "tn/core/vehicle.hpp"
+#include "tn/map/world.hpp"
+#include "tn/transport/participant.hpp"
+#include "tn/transport/pubsub.hpp"
+#include "tn/transport/sensor_msgs.hpp"
+#include "tn/transport/topics.hpp"
+#include "tn/transport/trajectory_msg.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace tt = tn::transport;
+
+constexpr const char* kHelp =
+    "usage: tn fly --world FILE.stl --mission FILE.yaml [options]\n"
+    "\n"
+    "Flies one SITL mission with the four daemons as separate processes over Fast DDS: tn-driver\n"
+    "(sim backend on the exact mesh), tn-mapper, tn-planner, tn-tracker. Stops when the planner reports\n"
+    "the goal reached, on --timeout (sim seconds), when a daemon exits, or on SIGINT/SIGTERM; then\n"
+    "stops every daemon with SIGTERM (SIGKILL after 5 s). Writes to --out:\n"
+    "  <daemon>.log   stdout + stderr of each daemon\n"
+    "  truth.csv      t, ground truth p and v, reference p (the tracker's active plan at t)\n"
+    "  plans.csv      every published plan sampled at 0.05 s: plan_id, t, x, y, z\n"
+    "  status.csv     every tn/planner/status: plan_id, state, stage times [s], SE(3) segments, reason\n"
+    "  summary.json   the numbers below; the last stdout line is `FLY {...}` with the same JSON\n"
+    "Gap tracking error: RMS of |ground truth - reference| while within --gap-band of a gap's wall\n"
+    "plane (gaps from the world's YAML written by `tn world`, if there is one).\n"
+    "\n"
+    "options:\n"
+    "  --world FILE.stl        world mesh for the simulator (required)\n"
+    "  --world-info FILE.yaml  world metadata (start, goal, gaps); default: FILE.yaml next to the mesh\n"
+    "  --mission FILE.yaml     mission for tn-planner (required)\n"
+    "  --start x,y,z           start position [m] (default: the world YAML's start, else the driver's)\n"
+    "  --out DIR               output directory (default /tmp/tn-fly)\n"
+    "  --rate-factor F         sim seconds per wall second (default: config/driver.yaml)\n"
+    "  --timeout S             give up after S sim seconds of flight (default 120)\n"
+    "  --gap-band M            half-width of the gap zone around a wall plane [m] (default 0.5)\n"
+    "  --driver-config F, --mapper-config F, --tracker-config F, --planner-node-config F,\n"
+    "  --planner-config F      daemon configs (defaults: config/*.yaml of the repository)\n"
+    "  --bin DIR               where the daemons are (default: next to this tn)\n"
+    "  --domain N              DDS domain (default $TN_DDS_DOMAIN, else 100 + pid % 100)\n"
+    "  --quiet                 no progress lines\n"
+    "\n"
+    "exit codes: 0 goal reached without contact, 1 not reached / contact / a daemon failed, 2 bad input\n";
+
+int bad(const std::string& msg) {
+  std::fprintf(stderr, "tn fly: %s\n", msg.c_str());
+  return tn::cli::kExitBadInput;
+}
+
+std::atomic<int> g_signal{0};
+void on_signal(int sig) { g_signal = sig; }
+
+class Daemon {
+ public:
+  Daemon(std::string name, const std::vector<std::string>& args, const std::string& log_path) : name_(std::move(name)) {
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  ~Daemon() { stop(0.5); }
+  const std::string& name() const { return name_; }
+  bool started() const { return pid_ > 0; }
+  std::optional<int> poll() {
+    if (!code_ && pid_ > 0) {
+      int st = 0;
+      if (::waitpid(pid_, &st, WNOHANG) == pid_) code_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    }
+    return code_;
+  }
+  /// SIGTERM, then SIGKILL after `grace_s`; returns the exit code.
+  int stop(double grace_s) {
+    if (pid_ <= 0) return -1;
+    if (poll()) return *code_;
+    ::kill(pid_, SIGTERM);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(grace_s);
+    while (!poll() && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (!code_) {
+      ::kill(pid_, SIGKILL);
+      int st = 0;
+      ::waitpid(pid_, &st, 0);
+      code_ = 128 + SIGKILL;
+    }
+    return *code_;
+  }
+
+ private:
+  std::string name_;
+  pid_t pid_ = -1;
+  std::optional<int> code_;
+};
+
+struct Plan {
+  std::uint64_t id = 0;
+  tn::TimeNs recv_ns = 0, start_ns = 0;
+  tn::traj::Trajectory traj;
+};
+struct TruthSample {
+  tn::TimeNs t = 0;
+  Eigen::Vector3d p, v;
+  Eigen::Quaterniond q;
+};
+struct StatusRow {
+  std::uint64_t plan_id = 0;
+  int state = 0;
+  double lqmt = 0, search = 0, corridor = 0, se3 = 0, r3 = 0, verify = 0, total = 0;
+  int se3_segments = 0, segments = 0;
+  tn::TimeNs stamp = 0;
+  std::string reason;
+};
+
+/// What the observer saw.
+struct Record {
+  std::mutex mu;
+  tn::TimeNs now = 0;
+  bool running = false;
+  std::vector<TruthSample> truth;
+  std::vector<Plan> plans;
+  std::vector<StatusRow> status;
+  std::map<std::string, std::string> hb_detail;
+  std::map<std::string, int> hb_state;
+  bool goal_reached = false;
+  tn::TimeNs goal_ns = 0;
+  // First scan with returns on the first wall (maze worlds): sim time and its count of points.
+  std::optional<tn::TimeNs> first_wall_scan_ns;
+  std::size_t first_wall_points = 0;
+  std::vector<std::pair<tn::TimeNs, std::vector<float>>> pending_clouds;
+  std::map<tn::TimeNs, std::size_t> truth_by_stamp;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string num(double x, int prec = 4) {
+  if (!std::isfinite(x)) return "null";
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.*f", prec, x);
+  return b;
+}
+
+/// Reference position at sim time t: the newest plan received and started by t (as the tracker's
+/// supervisor promotes them), held at its end point past its end.
+std::optional<Eigen::Vector3d> reference_at(const std::vector<Plan>& plans, tn::TimeNs t) {
+  const Plan* best = nullptr;
+  for (const Plan& p : plans)
+    if (std::max(p.recv_ns, p.start_ns) <= t && (!best || p.id > best->id)) best = &p;
+  if (!best) return std::nullopt;
+  const double s = std::clamp(tn::ns_to_s(t - best->start_ns), 0.0, best->traj.duration());
+  return best->traj.position(s);
+}
+
+std::string find_bin(const std::string& dir, const std::string& name) {
+  const fs::path p = fs::path(dir) / name;
+  return fs::exists(p) ? p.string() : std::string();
+}
+
+int run_fly(int argc, char** argv) {
+  auto args = tn::cli::Args::parse(
+      argc, argv,
+      {"world", "world-info", "mission", "start", "out", "rate-factor", "timeout", "gap-band", "driver-config",
+       "mapper-config", "tracker-config", "planner-node-config", "planner-config", "bin", "domain"},
+      {"help", "quiet"});
+  if (!args) return bad(args.status().message());
+  if (args->has("help")) {
+    std::fputs(kHelp, stdout);
+    return tn::cli::kExitOk;
+  }
+  const bool quiet = args->has("quiet");
+  auto world = args->require("world");
+  if (!world) return bad(world.status().message());
+  auto mission = args->require("mission");
+  if (!mission) return bad(mission.status().message());
+  if (!fs::exists(*world)) return bad("--world '" + *world + "' does not exist");
+  if (!fs::exists(*mission)) return bad("--mission '" + *mission + "' does not exist");
+  auto timeout = args->number("timeout", 120.0);
+  if (!timeout) return bad(timeout.status().message());
+  auto band = args->number("gap-band", 0.5);
+  if (!band) return bad(band.status().message());
+  if (!(*timeout > 0) || !(*band > 0)) return bad("--timeout and --gap-band must be > 0");
+
+  std::optional<tn::map::WorldInfo> info;
+  {
+    std::string ipath = args->get("world-info");
+    if (ipath.empty()) {
+      fs::path guess = fs::path(*world).replace_extension(".yaml");
+      if (fs::exists(guess)) ipath = guess.string();
+    }
+    if (!ipath.empty()) {
+      auto wi = tn::map::load_world_info(ipath);
+      if (!wi) return bad(wi.status().message());
+      info = *wi;
+    }
+  }
+  std::optional<Eigen::Vector3d> start;
+  if (args->has("start")) {
+    auto s = args->vec3("start");
+    if (!s) return bad(s.status().message());
+    start = *s;
+  } else if (info) {
+    start = info->start;
+  }
+
+  std::string bin = args->get("bin");
+  if (bin.empty()) bin = fs::read_symlink("/proc/self/exe").parent_path().string();
+  std::map<std::string, std::string> exe;
+  for (const char* n : {"tn-driver", "tn-mapper", "tn-planner", "tn-tracker"}) {
+    exe[n] = find_bin(bin, n);
+    if (exe[n].empty()) return bad(std::string(n) + " not found in " + bin + " (build it or pass --bin)");
+  }
+  auto config = [&](const char* flag, const char* rel) -> std::string {
+    std::string p = args->get(flag);
+    if (p.empty()) p = tn::find_repo_file(rel);
+    return p;
+  };
+  const std::string driver_cfg = config("driver-config", "config/driver.yaml");
+  const std::string mapper_cfg = config("mapper-config", "config/mapper.yaml");
+  const std::string tracker_cfg = config("tracker-config", "config/tracker.yaml");
+  const std::string node_cfg = config("planner-node-config", "config/planner_node.yaml");
+  const std::string planner_cfg = config("planner-config", "config/planner.yaml");
+  for (const auto& p : {driver_cfg, mapper_cfg, tracker_cfg, node_cfg, planner_cfg})
+    if (p.empty() || !fs::exists(p)) return bad("config file '" + p + "' not found");
+
+  int domain = -1;
+  if (args->has("domain")) {
+    auto d = args->integer("domain", 0);
+    if (!d) return bad(d.status().message());
+    domain = *d;
+  } else if (const char* e = std::getenv("TN_DDS_DOMAIN"); e && *e) {
+    domain = std::atoi(e);
+  } else {
+    domain = 100 + static_cast<int>(::getpid() % 100);
+  }
+  if (domain < 0 || domain > 232) return bad("--domain must be in [0, 232]");
+  ::setenv("TN_DDS_DOMAIN", std::to_string(domain).c_str(), 1);
+
+  const fs::path out = args->get("out", "/tmp/tn-fly");
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) return bad("cannot create --out '" + out.string() + "': " + ec.message());
+
+  // The observer.
+  tt::ParticipantOptions po;
+  po.domain_id = domain;
+  po.name = "tn-fly";
+  auto dp = tt::Participant::create(po);
+  if (!dp) return bad(dp.status().message());
+  Record rec;
+  const double ext_z = 0.05;  // LiDAR origin above the body centre (config/driver.yaml); within the wall band
+  std::optional<tn::map::Gap> wall1;
+  if (info && !info->gaps.empty()) {
+    wall1 = info->gaps.front();
+    for (const auto& g : info->gaps)
+      if ((g.center - info->start).norm() < (wall1->center - info->start).norm()) wall1 = g;
+  }
+  auto scan_hits_wall1 = [&](const TruthSample& pose, const std::vector<float>& pts) {
+    std::size_t n = 0;
+    const tn::map::Aabb inner = info->bounds.expanded(-0.2);
+    const Eigen::Matrix3d R = pose.q.toRotationMatrix();
+    for (std::size_t i = 0; i + 3 < pts.size(); i += 4) {
+      const Eigen::Vector3d q = pose.p + R * Eigen::Vector3d(pts[i], pts[i + 1], pts[i + 2] + ext_z);
+      if (std::abs((q - wall1->center).dot(wall1->normal)) < 0.5 * wall1->thickness + 0.15 && inner.contains(q)) ++n;
+    }
+    return n;
+  };
+
+  tt::SubscriberOptions<tn_msgs::SimClock> oc;
+  oc.on_sample = [&](const tn_msgs::SimClock& m, const tt::ReceiveInfo&) {
+    std::lock_guard<std::mutex> lock(rec.mu);
+    rec.now = std::max(rec.now, m.stamp_ns());
+    if (m.rate_factor() > 0) rec.running = true;
+  };
+  tt::SubscriberOptions<tn_msgs::Odometry> og;
+  og.on_sample = [&](const tn_msgs::Odometry& m, const tt::ReceiveInfo&) {
+    const tt::OdometryFields f = tt::odometry_from_msg(m);
+    std::lock_guard<std::mutex> lock(rec.mu);
+    if (!rec.running) return;
+    rec.truth.push_back({f.stamp_ns, f.position, f.linear_velocity, f.orientation});
+    if (wall1 && !rec.first_wall_scan_ns) rec.truth_by_stamp[f.stamp_ns] = rec.truth.size() - 1;
+  };
+  tt::SubscriberOptions<tn_msgs::PointCloud> opc;
+  opc.on_sample = [&](const tn_msgs::PointCloud& m, const tt::ReceiveInfo&) {
+    std::lock_guard<std::mutex> lock(rec.mu);
+    if (!wall1 || rec.first_wall_scan_ns || m.point_stride() != 4) return;
+    rec.pending_clouds.emplace_back(m.header().stamp_ns(), m.data());
+    // Clouds wait for the ground truth of their stamp (a few ms); check in stamp order.
+    while (!rec.pending_clouds.empty() && !rec.first_wall_scan_ns) {
+      auto& [stamp, pts] = rec.pending_clouds.front();
+      auto it = rec.truth_by_stamp.find(stamp);
+      if (it == rec.truth_by_stamp.end()) {
+        if (rec.pending_clouds.size() < 4) break;
+        rec.pending_clouds.erase(rec.pending_clouds.begin());  // no pose for it: skip
+        continue;
+      }
+      const std::size_t n = scan_hits_wall1(rec.truth[it->second], pts);
+      if (n >= 3) {
+        rec.first_wall_scan_ns = stamp;
+        rec.first_wall_points = n;
+      }
+      rec.pending_clouds.erase(rec.pending_clouds.begin());
+    }
+    if (rec.first_wall_scan_ns) {
+      rec.pending_clouds.clear();
+      rec.truth_by_stamp.clear();
+    }
+  };
+  tt::SubscriberOptions<tn_msgs::Trajectory> otr;
+  otr.on_sample = [&](const tn_msgs::Trajectory& m, const tt::ReceiveInfo&) {
+    tt::TrajectoryMeta meta;
+    auto tr = tt::from_msg(m, &meta);
+    if (!tr) return;
+    std::lock_guard<std::mutex> lock(rec.mu);
+    rec.plans.push_back({meta.plan_id, rec.now, meta.start_time_ns, std::move(*tr)});
+  };
+  tt::SubscriberOptions<tn_msgs::PlannerStatus> ost;
+  ost.on_sample = [&](const tn_msgs::PlannerStatus& m, const tt::ReceiveInfo&) {
+    StatusRow r;
+    r.plan_id = m.plan_id();
+    r.state = static_cast<int>(m.state());
+    r.lqmt = m.time_lqmt_s();
+    r.search = m.time_search_s();
+    r.corridor = m.time_corridor_s();
+    r.se3 = m.time_se3_s();
+    r.r3 = m.time_r3_s();
+    r.verify = m.time_verify_s();
+    r.total = m.time_total_s();
+    r.segments = static_cast<int>(m.segment_decisions().size());
+    for (auto d : m.segment_decisions()) r.se3_segments += d == tn_msgs::SEGMENT_DECISION_SE3;
+    r.stamp = m.header().stamp_ns();
+    r.reason = m.reason();
+    std::lock_guard<std::mutex> lock(rec.mu);
+    if (m.state() == tn_msgs::PLANNER_STATE_GOAL_REACHED && !rec.goal_reached) {
+      rec.goal_reached = true;
+      rec.goal_ns = std::max(rec.now, r.stamp);
+    }
+    rec.status.push_back(std::move(r));
+  };
+  tt::SubscriberOptions<tn_msgs::Heartbeat> ohb;
+  ohb.on_sample = [&](const tn_msgs::Heartbeat& m, const tt::ReceiveInfo&) {
+    std::lock_guard<std::mutex> lock(rec.mu);
+    rec.hb_detail[m.node_name()] = m.detail();
+    rec.hb_state[m.node_name()] = static_cast<int>(m.state());
+  };
+  auto s_clock = tt::Subscriber<tn_msgs::SimClock>::create(*dp, tt::topics::kClock, oc);
+  auto s_truth = tt::Subscriber<tn_msgs::Odometry>::create(*dp, tt::topics::kGroundTruth, og);
+  auto s_cloud = tt::Subscriber<tn_msgs::PointCloud>::create(*dp, tt::topics::kLidarPoints, opc);
+  auto s_traj = tt::Subscriber<tn_msgs::Trajectory>::create(*dp, tt::topics::kTrajectory, otr);
+  auto s_status = tt::Subscriber<tn_msgs::PlannerStatus>::create(*dp, tt::topics::kPlannerStatus, ost);
+  auto s_hb = tt::Subscriber<tn_msgs::Heartbeat>::create(*dp, tt::topics::kHeartbeat, ohb);
+  for (const tn::Status* s :
+       {&s_clock.status(), &s_truth.status(), &s_cloud.status(), &s_traj.status(), &s_status.status(), &s_hb.status()})
+    if (!s->ok()) return bad(s->message());
+
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
+
+  // The daemons: driver (paused until the first command), mapper, planner; the tracker last, once
+  // the others are up, since its first command starts the sim clock.
+  std::vector<std::unique_ptr<Daemon>> daemons;
+  auto spawn = [&](const std::string& name, std::vector<std::string> a) {
+    a.insert(a.begin(), exe[name]);
+    daemons.push_back(std::make_unique<Daemon>(name, a, (out / (name + ".log")).string()));
+    if (!daemons.back()->started()) {
+      std::fprintf(stderr, "tn fly: cannot start %s\n", exe[name].c_str());
+      return false;
+    }
+    return true;
+  };
+  std::vector<std::string> dargs = {"--config", driver_cfg, "--world", *world};
+  if (start) dargs.insert(dargs.end(), {"--start", tn::str(start->x(), ",", start->y(), ",", start->z())});
+  if (args->has("rate-factor")) dargs.insert(dargs.end(), {"--rate-factor", args->get("rate-factor")});
+  const auto wall_begin = std::chrono::steady_clock::now();
+  auto wall_s = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count(); };
+  bool ok = spawn("tn-driver", dargs) && spawn("tn-mapper", {"--config", mapper_cfg}) &&
+            spawn("tn-planner", {"--config", node_cfg, "--planner", planner_cfg, "--mission", *mission});
+  std::string why_stop;
+  if (ok) {
+    // Wait (wall, at most 30 s) for the driver's heartbeat (sent on the wall clock while its sim
+    // clock is paused; the mapper's and planner's follow the paused sim clock, so only their first
+    // one exists), then give discovery among the others a moment.
+    while (wall_s() < 30 && !g_signal) {
+      {
+        std::lock_guard<std::mutex> lock(rec.mu);
+        if (rec.hb_state.count("tn-driver")) break;
+      }
+      for (auto& d : daemons)
+        if (d->poll()) why_stop = d->name() + " exited with " + std::to_string(*d->poll()) + " at start";
+      if (!why_stop.empty()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (why_stop.empty() && wall_s() >= 30) why_stop = "tn-driver did not come up within 30 s";
+    for (int i = 0; i < 150 && why_stop.empty() && !g_signal; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (why_stop.empty() && !g_signal) ok = spawn("tn-tracker", {"--config", tracker_cfg});
+  }
+  if (!quiet)
+    std::printf("fly: domain %d, world %s, mission %s, logs in %s\n", domain, world->c_str(), mission->c_str(),
+                out.c_str());
+  std::fflush(stdout);
+
+  double last_print = -1e9;
+  tn::TimeNs t_begin = -1;
+  while (ok && why_stop.empty()) {
+    if (g_signal) {
+      why_stop = tn::str("signal ", g_signal.load());
+      break;
+    }
+    for (auto& d : daemons)
+      if (auto c = d->poll()) {
+        why_stop = tn::str(d->name(), " exited with ", *c);
+        break;
+      }
+    if (!why_stop.empty()) break;
+    tn::TimeNs now;
+    bool reached;
+    std::size_t nplans, nstatus;
+    Eigen::Vector3d p = Eigen::Vector3d::Constant(std::nan(""));
+    std::string pdetail, ddetail;
+    {
+      std::lock_guard<std::mutex> lock(rec.mu);
+      now = rec.now;
+      reached = rec.goal_reached;
+      nplans = rec.plans.size();
+      nstatus = rec.status.size();
+      if (!rec.truth.empty()) p = rec.truth.back().p;
+      pdetail = rec.hb_detail["tn-planner"];
+      ddetail = rec.hb_detail["tn-driver"];
+      if (rec.running && t_begin < 0) t_begin = now;
+    }
+    if (reached) {
+      why_stop = "goal reached";
+      break;
+    }
+    if (t_begin >= 0 && tn::ns_to_s(now - t_begin) > *timeout) {
+      why_stop = tn::str("timeout after ", *timeout, " sim s");
+      break;
+    }
+    if (!quiet && wall_s() - last_print >= 2.0) {
+      last_print = wall_s();
+      const auto c = ddetail.find("contacts=");
+      std::printf("fly: wall %5.1f s  sim %5.1f s  p (%6.2f, %5.2f, %4.2f)  plans %zu/%zu  %s  [%s]\n", wall_s(),
+                  tn::ns_to_s(now), p.x(), p.y(), p.z(), nplans, nstatus,
+                  c == std::string::npos ? "" : ddetail.substr(c, ddetail.find(' ', c) - c).c_str(),
+                  pdetail.substr(0, pdetail.find(" map_ms")).c_str());
+      std::fflush(stdout);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  // Let the vehicle settle a moment after the goal so the end of the flight is recorded.
+  if (why_stop == "goal reached") std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::map<std::string, int> codes;
+  for (auto it = daemons.rbegin(); it != daemons.rend(); ++it) codes[(*it)->name()] = (*it)->stop(5.0);
+  if (!quiet) std::printf("fly: stopped: %s\n", why_stop.c_str());
+
+  // --- evaluation
+  std::lock_guard<std::mutex> lock(rec.mu);
+  std::sort(rec.plans.begin(), rec.plans.end(), [](const Plan& a, const Plan& b) { return a.id < b.id; });
+  // Contacts: the driver's summary line.
+  long contacts = -1;
+  {
+    std::ifstream in(out / "tn-driver.log");
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto k = line.find("DRIVER {");
+      if (k == std::string::npos) continue;
+      const auto c = line.find("\"contacts\": ", k);
+      if (c != std::string::npos) contacts = std::atol(line.c_str() + c + 12);
+    }
+  }
+  std::ofstream tcsv(out / "truth.csv");
+  tcsv << "t,x,y,z,vx,vy,vz,rx,ry,rz,in_gap\n";
+  double se_all = 0, se_gap = 0, max_gap = 0;
+  std::size_t n_all = 0, n_gap = 0;
+  for (const TruthSample& s : rec.truth) {
+    const auto r = reference_at(rec.plans, s.t);
+    bool in_gap = false;
+    if (info)
+      for (const auto& g : info->gaps) in_gap |= std::abs((s.p - g.center).dot(g.normal)) <= *band;
+    char line[256];
+    const Eigen::Vector3d rr = r ? *r : Eigen::Vector3d::Constant(std::nan(""));
+    std::snprintf(line, sizeof(line), "%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%d\n", tn::ns_to_s(s.t),
+                  s.p.x(), s.p.y(), s.p.z(), s.v.x(), s.v.y(), s.v.z(), rr.x(), rr.y(), rr.z(), in_gap ? 1 : 0);
+    tcsv << line;
+    if (!r) continue;
+    const double e2 = (s.p - *r).squaredNorm();
+    se_all += e2;
+    ++n_all;
+    if (in_gap) {
+      se_gap += e2;
+      ++n_gap;
+      max_gap = std::max(max_gap, std::sqrt(e2));
+    }
+  }
+  std::ofstream pcsv(out / "plans.csv");
+  pcsv << "plan_id,t,x,y,z\n";
+  for (const Plan& p : rec.plans)
+    for (double s = 0;; s += 0.05) {
+      const double ss = std::min(s, p.traj.duration());
+      const Eigen::Vector3d q = p.traj.position(ss);
+      char line[160];
+      std::snprintf(line, sizeof(line), "%llu,%.4f,%.4f,%.4f,%.4f\n", static_cast<unsigned long long>(p.id),
+                    tn::ns_to_s(p.start_ns) + ss, q.x(), q.y(), q.z());
+      pcsv << line;
+      if (ss >= p.traj.duration()) break;
+    }
+  std::ofstream scsv(out / "status.csv");
+  scsv << "plan_id,state,t,lqmt_s,search_s,corridor_s,se3_s,r3_s,verify_s,total_s,segments,se3_segments,reason\n";
+  std::vector<double> tot, lq, se, co, s3, r3, ve;
+  std::size_t failures = 0;
+  for (const StatusRow& r : rec.status) {
+    std::string reason = r.reason;
+    std::replace(reason.begin(), reason.end(), ',', ';');
+    std::replace(reason.begin(), reason.end(), '\n', ' ');
+    scsv << r.plan_id << ',' << r.state << ',' << num(tn::ns_to_s(r.stamp)) << ',' << num(r.lqmt, 6) << ','
+         << num(r.search, 6) << ',' << num(r.corridor, 6) << ',' << num(r.se3, 6) << ',' << num(r.r3, 6) << ','
+         << num(r.verify, 6) << ',' << num(r.total, 6) << ',' << r.segments << ',' << r.se3_segments << ',' << reason
+         << '\n';
+    if (r.state == tn_msgs::PLANNER_STATE_SUCCEEDED) {
+      tot.push_back(r.total * 1e3);
+      lq.push_back(r.lqmt * 1e3);
+      se.push_back(r.search * 1e3);
+      co.push_back(r.corridor * 1e3);
+      s3.push_back(r.se3 * 1e3);
+      r3.push_back(r.r3 * 1e3);
+      ve.push_back(r.verify * 1e3);
+    } else if (r.state == tn_msgs::PLANNER_STATE_FAILED) {
+      ++failures;
+    }
+  }
+  std::vector<double> all_tot;
+  for (const StatusRow& r : rec.status)
+    if (r.state == tn_msgs::PLANNER_STATE_SUCCEEDED || r.state == tn_msgs::PLANNER_STATE_FAILED)
+      all_tot.push_back(r.total * 1e3);
+
+  const tn::TimeNs t0 = rec.plans.empty() ? 0 : rec.plans.front().start_ns;
+  const tn::TimeNs t_end = rec.goal_reached ? rec.goal_ns : rec.now;
+  const double flight_s = rec.plans.empty() ? 0.0 : tn::ns_to_s(t_end - t0);
+  bool reached = rec.goal_reached;
+  double goal_dist = std::nan("");
+  if (info && !rec.truth.empty()) goal_dist = (rec.truth.back().p - info->goal).norm();
+  const double gap_rms = n_gap ? std::sqrt(se_gap / n_gap) : std::nan("");
+  const double rms = n_all ? std::sqrt(se_all / n_all) : std::nan("");
+  const std::size_t replans = rec.plans.size();
+  const double first_plan_s = rec.plans.empty() ? std::nan("") : tn::ns_to_s(rec.plans.front().recv_ns);
+  const double first_wall_s = rec.first_wall_scan_ns ? tn::ns_to_s(*rec.first_wall_scan_ns) : std::nan("");
+  double first_wall_dist = std::nan("");
+  if (wall1 && !rec.truth.empty()) first_wall_dist = std::abs((rec.truth.front().p - wall1->center).dot(wall1->normal));
+
+  std::ostringstream js;
+  js << "{\"reached\": " << (reached ? "true" : "false") << ", \"contacts\": " << contacts
+     << ", \"gap_rms_error_m\": " << num(gap_rms) << ", \"replans\": " << replans
+     << ", \"replan_median_ms\": " << num(median(tot), 2) << ", \"flight_time_s\": " << num(flight_s, 2)
+     << ", \"replan_rate_hz\": " << num(flight_s > 0 ? replans / flight_s : std::nan(""), 3)
+     << ", \"plan_failures\": " << failures << ", \"attempt_median_ms\": " << num(median(all_tot), 2)
+     << ", \"stage_median_ms\": {\"lqmt\": " << num(median(lq), 3) << ", \"search\": " << num(median(se), 3)
+     << ", \"corridor\": " << num(median(co), 3) << ", \"se3\": " << num(median(s3), 3)
+     << ", \"r3\": " << num(median(r3), 3) << ", \"verify\": " << num(median(ve), 3) << "}"
+     << ", \"rms_error_m\": " << num(rms) << ", \"gap_max_error_m\": " << num(n_gap ? max_gap : std::nan(""))
+     << ", \"gap_samples\": " << n_gap << ", \"goal_distance_m\": " << num(goal_dist, 3)
+     << ", \"first_plan_sim_s\": " << num(first_plan_s, 3) << ", \"first_wall_scan_sim_s\": " << num(first_wall_s, 3)
+     << ", \"first_wall_points\": " << rec.first_wall_points
+     << ", \"start_wall_distance_m\": " << num(first_wall_dist, 3)
+     << ", \"sim_time_s\": " << num(tn::ns_to_s(rec.now), 2) << ", \"wall_time_s\": " << num(wall_s(), 1)
+     << ", \"stop\": \"" << why_stop << "\", \"exit_codes\": {";
+  bool first = true;
+  for (const auto& [n, c] : codes) {
+    js << (first ? "" : ", ") << '"' << n << "\": " << c;
+    first = false;
+  }
+  js << "}}";
+  std::ofstream(out / "summary.json") << js.str() << "\n";
+  if (!quiet) {
+    std::printf("fly: goal %s, contacts %ld, flight %.1f s (sim), %.1f s wall\n", reached ? "reached" : "NOT reached",
+                contacts, flight_s, wall_s());
+    std::printf("fly: tracking RMS %.3f m overall, %.3f m in the gaps (%zu samples, max %.3f m)\n", rms, gap_rms, n_gap,
+                max_gap);
+    std::printf(
+        "fly: %zu plans published, %zu failed attempts, %.2f plans/s; median plan %.1f ms (all attempts %.1f ms)\n",
+        replans, failures, flight_s > 0 ? replans / flight_s : 0.0, median(tot), median(all_tot));
+    std::printf("fly: stage medians [ms]: lqmt %.2f  search %.2f  corridor %.2f  se3 %.2f  r3 %.2f  verify %.2f\n",
+                median(lq), median(se), median(co), median(s3), median(r3), median(ve));
+    if (wall1)
+      std::printf("fly: first plan at sim %.2f s; first scan with returns from wall 1 at sim %.2f s\n", first_plan_s,
+                  first_wall_s);
+  }
+  std::printf("FLY %s\n", js.str().c_str());
+  std::fflush(stdout);
+  bool daemons_ok = true;
+  for (const auto& [n, c] : codes) daemons_ok &= c == 0;
+  return reached && contacts == 0 && daemons_ok ? tn::cli::kExitOk : tn::cli::kExitFailed;
+}
+
+}  // namespace
+
+TN_COMMAND(fly, "fly a SITL mission with the four daemons over DDS and summarise it", run_fly);
