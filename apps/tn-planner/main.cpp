@@ -3,7 +3,8 @@
 //   tn-planner --config config/planner_node.yaml [--planner config/planner.yaml]
 //              [--vehicle config/vehicle.yaml] [--mission config/missions/maze3.yaml]
 //
-// Reads tn/map (snapshots → planning DualMap), tn/odometry, tn/mission (replaces the file's
+// Reads tn/map (snapshots → planning DualMap, built on a map thread so the planning thread never
+// waits for it), tn/odometry, tn/mission (replaces the file's
 // mission), tn/clock (SITL time when `clock: sim`). Publishes tn/trajectory (verified plans only,
 // plan id, start time on the tn clock), tn/planner/status (one per attempt: stage times, R3/SE(3)
 // per segment, reason) and tn/heartbeat. One planning thread does the work; it takes SCHED_FIFO
@@ -12,6 +13,8 @@
 #include <atomic>
 #include <cstdio>
 #include <limits>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -176,6 +179,34 @@ int main(int argc, char** argv) {
                               pub_traj.status(), pub_status.status(), pub_hb.status()})
     if (!s.ok()) return fail(1, s);
 
+  // Map thread: snapshot -> planning DualMap (tens of ms on a big window) off the planning thread;
+  // the planning thread takes the newest finished map (an older unfetched one is replaced).
+  struct MapSlot {
+    std::mutex mu;
+    std::optional<tn::map::DualMap> map;
+    std::uint64_t built = 0, bad = 0, replaced = 0;
+    std::string last_error;
+  } slot;
+  std::thread mapper_thread([&] {
+    while (!(*stop)->wait_for(0.002)) {
+      auto m = sub_map->take_latest();
+      if (!m) continue;
+      auto snap = tt::from_msg(*m);
+      tn::Expected<tn::map::DualMap> dm = snap ? tn::planner::planning_map(*snap, *vehicle, *popt, cfg->receding)
+                                               : tn::Expected<tn::map::DualMap>(snap.status());
+      std::lock_guard<std::mutex> lock(slot.mu);
+      if (dm) {
+        if (slot.map) ++slot.replaced;
+        slot.map = std::move(*dm);
+        ++slot.built;
+      } else {
+        ++slot.bad;
+        slot.last_error = dm.status().message();
+        tn::log::warn("tn-planner: map dropped: ", slot.last_error);
+      }
+    }
+  });
+
   std::atomic<int> exit_code{0};
   std::thread worker([&] {
     // Real-time priority for the planning thread; the Planner's search threads are created below,
@@ -219,19 +250,20 @@ int main(int argc, char** argv) {
         }
       }
       if (auto o = sub_odom->take_latest()) rp.set_vehicle_state(tt::to_state(*o), o->header().stamp_ns());
-      if (auto m = sub_map->take_latest()) {
-        auto snap = tt::from_msg(*m);
-        tn::Status s = snap ? rp.set_map(*snap, now) : snap.status();
-        if (s.ok()) {
-          ++maps;
-          map_ms = rp.last_map_build_s() * 1e3;
-          check_ms = rp.last_safety_check_s() * 1e3;
-          if (rp.committed_unsafe()) tn::log::warn("tn-planner: ", rp.unsafe_reason());
-        } else {
-          ++bad_maps;
-          last_error = s.message();
-          tn::log::warn("tn-planner: map dropped: ", s.message());
-        }
+      std::optional<tn::map::DualMap> fresh;
+      {
+        std::lock_guard<std::mutex> lock(slot.mu);
+        fresh.swap(slot.map);
+        bad_maps = slot.bad;
+        if (!slot.last_error.empty()) last_error = slot.last_error;
+      }
+      if (fresh) {
+        const bool was_unsafe = rp.committed_unsafe();
+        rp.set_map(std::move(*fresh), now);
+        ++maps;
+        map_ms = rp.last_map_build_s() * 1e3;
+        check_ms = rp.last_safety_check_s() * 1e3;
+        if (rp.committed_unsafe() && !was_unsafe) tn::log::warn("tn-planner: ", rp.unsafe_reason());
       }
       const tn::planner::RecedingOutcome out = rp.step(now);
       if (out.attempted) {
@@ -295,5 +327,6 @@ int main(int argc, char** argv) {
   while (!(*stop)->wait_for(0.1)) {
   }
   worker.join();
+  mapper_thread.join();
   return exit_code.load();
 }

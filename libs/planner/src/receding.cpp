@@ -231,18 +231,23 @@ Status RecedingPlanner::set_mission(const Mission& mission) {
   return Status::Ok();
 }
 
-Status RecedingPlanner::set_map(const map::OccupancySnapshot& snapshot, TimeNs now) {
+Expected<map::DualMap> planning_map(const map::OccupancySnapshot& snapshot, const VehicleConfig& vehicle,
+                                    const PlannerOptions& planner, const RecedingOptions& options) {
   map::OccupancyPlanningOptions po;
-  po.dual = planner_opt_.map;
-  po.frontier_points = opt_.frontier_points;
-  auto m = map::dual_map_from_snapshot(snapshot, plan_vehicle_, po);
+  po.dual = planner.map;
+  po.frontier_points = options.frontier_points;
+  return map::dual_map_from_snapshot(snapshot, vehicle, po);
+}
+
+Status RecedingPlanner::set_map(const map::OccupancySnapshot& snapshot, TimeNs now) {
+  auto m = planning_map(snapshot, plan_vehicle_, planner_opt_, opt_);
   if (!m) return m.status();
-  map_build_s_ = m->build_time_s;
   set_map(std::move(*m), now);
   return Status::Ok();
 }
 
 void RecedingPlanner::set_map(map::DualMap maps, TimeNs now) {
+  map_build_s_ = maps.build_time_s;
   maps_ = std::move(maps);
   check_committed(now);
 }

@@ -141,7 +141,8 @@ class RecedingPlanner {
   /// the rest of the committed plan (from `now` on) against the new map; if it became unsafe the next
   /// step() replans at once. Fails (keeping the old map) on an invalid snapshot.
   Status set_map(const map::OccupancySnapshot& snapshot, TimeNs now);
-  /// Same with a ready DualMap (tests, offline use).
+  /// Same with a ready DualMap (from planning_map(), built elsewhere; last_map_build_s() reports its
+  /// build_time_s).
   void set_map(map::DualMap maps, TimeNs now);
   /// The vehicle's latest state estimate (position and velocity are used).
   void set_vehicle_state(const traj::State& state, TimeNs stamp);
@@ -216,6 +217,12 @@ class RecedingPlanner {
   std::uint64_t attempts_ = 0, successes_ = 0;
   RecedingState state_ = RecedingState::kIdle;
 };
+
+/// The planning map RecedingPlanner::set_map(snapshot, now) builds (dual_map_from_snapshot with the
+/// planner's resolutions and inflation, frontier points as configured). A free function touching no
+/// planner state, so a daemon can build maps on its own thread and hand them to set_map(DualMap).
+Expected<map::DualMap> planning_map(const map::OccupancySnapshot& snapshot, const VehicleConfig& vehicle,
+                                    const PlannerOptions& planner, const RecedingOptions& options);
 
 /// The part of `traj` from global time t0 on, re-parameterised to start at 0 (coefficients shifted
 /// exactly; the piece containing t0 is cut). Empty when t0 ≥ duration.
