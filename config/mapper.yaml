@@ -9,7 +9,7 @@ occupancy:
   recenter_distance: 0.5           # [m] slide the window only when the vehicle moved this far
 # T_body_sensor of the LiDAR: MUST equal the driver's `lidar.extrinsic` (sim) or the real mount.
 lidar_extrinsic:
-  translation: [0.0, 0.0, 0.0]     # [m] sensor origin in the body frame FLU
+  translation: [0.0, 0.0, 0.05]    # [m] sensor origin in the body frame FLU (driver: [0, 0, 0.05])
   rpy: [0.0, 0.0, 0.0]             # [deg] sensor -> body roll, pitch, yaw (R = Rz Ry Rx)
 odometry_buffer: 1.0     # [s] odometry history for interpolating the pose at a scan stamp
 max_odometry_gap: 0.05   # [s] bracketing odometry samples farther apart: the scan is dropped
@@ -18,6 +18,8 @@ publish_rate: 10.0       # [Hz] tn/map snapshots (tn clock), >= 5
 imu_timeout: 0.2         # [s] IMU / odometry older than this: heartbeat DEGRADED
 heartbeat_period: 0.5    # [s]
 window_offset: [0.0, 0.0, 0.0]   # [m] window centre - vehicle position
+start_free_radius: 0.6   # [m] with the first scan, unknown cells this near the body centre are free
+                         # (the vehicle hovers there; the space right below the LiDAR is never seen)
 clock: sim               # sim: time from tn/clock (SITL); system: the system clock (on the drone)
 realtime:
   enabled: false         # SCHED_FIFO for the mapper thread (off by default; needs CAP_SYS_NICE)

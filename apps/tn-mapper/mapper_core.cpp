@@ -20,6 +20,7 @@ Status MapperOptions::load(const ConfigNode& n, const VehicleConfig& vehicle) {
   TN_RETURN_IF_ERROR(n.get("imu_timeout", imu_timeout_s, Range::OpenClosed(0, 10), "s"));
   TN_RETURN_IF_ERROR(n.get("heartbeat_period", heartbeat_period_s, Range::OpenClosed(0, 10), "s"));
   TN_RETURN_IF_ERROR(n.get("window_offset", window_offset_m, Range::Closed(-100, 100), "m"));
+  TN_RETURN_IF_ERROR(n.get("start_free_radius", start_free_radius_m, Range::Closed(0, 5), "m"));
   return occupancy.validate();
 }
 
@@ -104,6 +105,10 @@ MapperCore::Insert MapperCore::insert(TimeNs stamp, const map::PointCloud& point
   if (!st) {
     ++counters_.scans_failed;
     return Insert::kDropped;
+  }
+  if (!start_freed_ && opt_.start_free_radius_m > 0) {
+    map_.free_unknown_ball(body.p, opt_.start_free_radius_m);
+    start_freed_ = true;
   }
   counters_.points_ignored += st->ignored;
   ++counters_.scans_inserted;

@@ -39,10 +39,14 @@ struct MapperOptions {
   double imu_timeout_s = 0.2;        ///< IMU older than this marks the sensor stream stale [s], (0, 10].
   double heartbeat_period_s = 0.5;   ///< [s], (0, 10].
   Eigen::Vector3d window_offset_m = Eigen::Vector3d::Zero();  ///< Window centre − vehicle position [m].
+  /// The vehicle starts in free space: with the first scan, unknown cells within this distance of the
+  /// body centre become free (the LiDAR's vertical field of view leaves the space right below the
+  /// sensor unseen, which would block the planner's start cell). 0 = off. [m], [0, 5].
+  double start_free_radius_m = 0.0;
 
   /// Keys: occupancy (OccupancyOptions keys), lidar_extrinsic.translation [m], lidar_extrinsic.rpy
   /// [deg], odometry_buffer, max_odometry_gap, max_scan_wait [s], publish_rate [Hz], imu_timeout,
-  /// heartbeat_period [s], window_offset [m]. `vehicle` gives the default resolutions.
+  /// heartbeat_period [s], window_offset [m], start_free_radius [m]. `vehicle` gives the default resolutions.
   Status load(const ConfigNode& node, const VehicleConfig& vehicle);
   Eigen::Quaterniond lidar_rotation() const;  ///< Sensor → body.
 };
@@ -102,6 +106,7 @@ class MapperCore {
   map::OccupancyMap map_;
   PoseBuffer poses_;
   std::uint64_t seq_ = 0;
+  bool start_freed_ = false;
   Eigen::Vector3d center_ = Eigen::Vector3d::Zero();
   MapperCounters counters_;
 };

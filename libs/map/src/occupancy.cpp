@@ -246,6 +246,28 @@ CellState OccupancyMap::state(const Eigen::Vector3d& p) const {
   return CellState::kUnknown;
 }
 
+std::size_t OccupancyMap::free_unknown_ball(const Eigen::Vector3d& center, double radius_m) {
+  if (!center.allFinite() || !(radius_m > 0) || !std::isfinite(radius_m)) return 0;
+  const double h = opt_.resolution_m;
+  const int n = static_cast<int>(std::ceil(radius_m / h)) + 1;
+  const Eigen::Vector3i c0 = (center / h).array().floor().cast<int>();
+  std::size_t changed = 0;
+  for (int dz = -n; dz <= n; ++dz)
+    for (int dy = -n; dy <= n; ++dy)
+      for (int dx = -n; dx <= n; ++dx) {
+        const Eigen::Vector3i w = c0 + Eigen::Vector3i(dx, dy, dz);
+        const Eigen::Vector3d p = (w.cast<double>() + Eigen::Vector3d::Constant(0.5)) * h;
+        if ((p - center).norm() > radius_m) continue;
+        Eigen::Vector3i local;
+        if (!local_cell(p, local)) continue;
+        std::int8_t& v = cells_[storage_index(local)];
+        if (v != kUnknown) continue;
+        v = q_free_;
+        ++changed;
+      }
+  return changed;
+}
+
 double OccupancyMap::log_odds(const Eigen::Vector3d& p) const {
   Eigen::Vector3i c;
   if (!local_cell(p, c)) return std::numeric_limits<double>::quiet_NaN();

@@ -162,6 +162,12 @@ class OccupancyMap {
   Expected<ScanInsertStats> insert_scan(const Eigen::Vector3d& t_world_sensor, const Eigen::Quaterniond& q_world_sensor,
                                         const PointCloud& points_sensor, TimeNs stamp);
 
+  /// Marks every UNKNOWN cell whose centre lies within `radius_m` of `center` as just free (log-odds
+  /// at the free threshold, so a single hit turns it back). Observed cells keep their value. For the
+  /// space a vehicle is known to occupy (e.g. the hover start, below the LiDAR's field of view).
+  /// Returns the number of cells changed; 0 for a non-finite centre or radius ≤ 0.
+  std::size_t free_unknown_ball(const Eigen::Vector3d& center, double radius_m);
+
   /// Recentres the window on `center` [m] (subject to recenter_distance_m). Cells that leave are
   /// dropped, cells that enter are unknown, the overlap keeps its world-anchored contents.
   /// Returns true if the window moved. Fails on a non-finite or too-distant centre.
