@@ -4,7 +4,7 @@ planner_config: config/planner.yaml
 mission: config/missions/maze3.yaml   # "" -> wait for a mission on tn/mission (which always replaces it)
 clock: sim               # sim: time from tn/clock (SITL); system: the system clock (on the drone)
 loop_rate: 100           # [Hz] polling of map / odometry and the replan decision
-heartbeat_period: 0.5    # [s]
+heartbeat_period: 0.2    # [s] tn clock (sent between plans by the planning thread)
 receding:
   horizon: 15.0          # [m] local goal at most this far (paper: 15 m); also clipped to the map window
   replan_distance: 1.0   # [m] replan after the vehicle moved this far since the last plan

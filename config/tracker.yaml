@@ -26,13 +26,14 @@ mpc:
     position_error: 1.0    # [m] cap of the error fed to the QP
     velocity_error: 3.0    # [m/s]
   yaw:
-    mode: tangent          # tangent | constant
+    mode: constant         # tangent | constant (the body is symmetric about its thrust axis and the
+                           # LiDAR sees 360 deg: a fixed heading avoids yaw flips when a plan reverses)
     v_min: 0.3             # [m/s]
   qp:
     max_iterations: 50
 supervisor:
   # horizon: 0.4           # [s] coverage needed for tracking; default: mpc.horizon * mpc.dt
-  heartbeat_timeout: 0.5   # [s] planner silence tolerated while tracking
+  heartbeat_timeout: 1.0   # [s] planner silence tolerated while tracking (> planner heartbeat period + a slow plan)
   brake:
     decel: 4.0             # [m/s^2]
     min_time: 0.5          # [s]
