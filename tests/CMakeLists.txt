@@ -6,3 +6,7 @@ foreach(dir core map search corridor trajectory optim verify planner transport s
     add_subdirectory(${dir})
   endif()
 endforeach()
+# Operating the stack (tn spy, tn mission send, systemd units, Docker image).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ops/CMakeLists.txt)
+  add_subdirectory(ops)
+endif()

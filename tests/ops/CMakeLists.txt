@@ -1,0 +1,36 @@
+# Operating the stack: `tn spy`, `tn mission send`, the systemd units and the Docker image.
+# Integration tests start real processes (label "integration", run one at a time); the file checks
+# (units, Dockerfile) are "unit".
+if(NOT TARGET tn::transport OR NOT TARGET tn)
+  return()  # a library left out with TN_EXCLUDE
+endif()
+
+# A message type only these tests know (tn is not compiled against it): generated here.
+set(TN_OPS_GEN_ROOT ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${TN_OPS_GEN_ROOT}/tn_test)
+set(TN_OPS_GEN ${TN_OPS_GEN_ROOT}/tn_test/SpyProbe.cxx ${TN_OPS_GEN_ROOT}/tn_test/SpyProbePubSubTypes.cxx
+               ${TN_OPS_GEN_ROOT}/tn_test/SpyProbeTypeObject.cxx)
+add_custom_command(
+  OUTPUT ${TN_OPS_GEN}
+  COMMAND ${TN_FASTDDSGEN} -cs -replace -typeobject -d ${TN_OPS_GEN_ROOT}/tn_test
+          ${CMAKE_CURRENT_SOURCE_DIR}/idl/SpyProbe.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/idl/SpyProbe.idl
+  COMMENT "fastddsgen: tests/ops/idl/SpyProbe.idl (test-only type)"
+  VERBATIM)
+add_library(tn_ops_probe_msgs STATIC ${TN_OPS_GEN})
+target_include_directories(tn_ops_probe_msgs SYSTEM PUBLIC ${TN_OPS_GEN_ROOT})
+target_link_libraries(tn_ops_probe_msgs PUBLIC fastcdr fastrtps)
+target_compile_options(tn_ops_probe_msgs PRIVATE -w)
+tn_add_executable(ops_probe_pub SOURCES probe_pub.cpp DEPS tn::transport tn_ops_probe_msgs)
+
+tn_add_gtest(test_ops_spy
+  SOURCES test_spy.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+  DEPS tn::transport yaml-cpp
+  LABELS integration
+  TIMEOUT 120)
+target_include_directories(test_ops_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                ${PROJECT_SOURCE_DIR}/tests/integration)
+add_dependencies(test_ops_spy tn ops_probe_pub)
+target_compile_definitions(test_ops_spy PRIVATE TN_TOOL="$<TARGET_FILE:tn>"
+                                                TN_PROBE_PUB="$<TARGET_FILE:ops_probe_pub>")
+set_tests_properties(test_ops_spy PROPERTIES RUN_SERIAL TRUE)
