@@ -34,3 +34,14 @@ add_dependencies(test_ops_spy tn ops_probe_pub)
 target_compile_definitions(test_ops_spy PRIVATE TN_TOOL="$<TARGET_FILE:tn>"
                                                 TN_PROBE_PUB="$<TARGET_FILE:ops_probe_pub>")
 set_tests_properties(test_ops_spy PROPERTIES RUN_SERIAL TRUE)
+
+tn_add_gtest(test_ops_mission
+  SOURCES test_mission.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+  DEPS tn::transport yaml-cpp
+  LABELS integration
+  TIMEOUT 120)
+target_include_directories(test_ops_mission PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                    ${PROJECT_SOURCE_DIR}/tests/integration)
+add_dependencies(test_ops_mission tn)
+target_compile_definitions(test_ops_mission PRIVATE TN_TOOL="$<TARGET_FILE:tn>")
+set_tests_properties(test_ops_mission PROPERTIES RUN_SERIAL TRUE)
