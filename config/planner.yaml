@@ -27,6 +27,9 @@ verify:
   safety_margin: 0.04     # [m] >= covering radius of the obstacle cloud (5 cm sampling -> 3.75 cm)
 optim_se3:
   default_pieces_per_corridor: 2   # first attempt; the planner retries with 3 and 1
-  weights: {free_end: 1000, free_end_acc: 100, free_end_jerk: 10, time: 128}  # free_end*: pull of the free end states towards the reference v (along the path) and a = j = 0; time: [1/s]
+  # Cost scale: the time weight must dominate snap energy for a tilted pass (else the optimum is a
+  # slow wind-up loop before each gap) and the penalties must dominate time (else it cuts corners).
+  weights: {time: 16384, corridor: 1.28e7, velocity: 1.28e6, acceleration: 1.28e6, jerk: 1.28e5, thrust: 1.28e6, body_rate: 1.28e6,
+            free_end: 1000, free_end_acc: 100, free_end_jerk: 10}  # [1/s], per unit violation x s; free_end*: pull of the free end v to the path direction, a and j to 0
 optim_r3:
   default_pieces_per_corridor: 2

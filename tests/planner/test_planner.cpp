@@ -1,4 +1,8 @@
-// End-to-end tests of the MR-search planner on generated worlds (tuning seeds 0–99 only).
+// End-to-end tests of the MR-search planner on generated worlds (tuning seeds 0–99) and the Office
+// mesh. Every successful plan is also checked against the world's exact triangles (tn::sim's
+// exact ellipsoid-mesh test, independent of the planner's own verifier and its point cloud).
+// The acceptance build (TN_ACCEPTANCE, `ctest -L acceptance`) runs the 10-wall mazes of the
+// held-out seeds 100-109 instead.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,9 +10,11 @@
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
-#include "tn/map/world.hpp"
 #include "tn/map/pcd.hpp"
+#include "tn/map/world.hpp"
 #include "tn/planner/planner.hpp"
+#include "tn/sim/raycast.hpp"
+#include "tn/trajectory/flatness.hpp"
 #include "tn/trajectory/json.hpp"
 
 namespace {
@@ -53,6 +59,36 @@ struct Fixture {
   }
 };
 
+/// Instants (every 2 ms) at which the body R·diag(r, r, h) under its flatness attitude touches the
+/// exact mesh; `first` gets the first such time.
+int mesh_contacts(const tn::traj::Trajectory& traj, const tn::map::TriangleMesh& mesh, const tn::VehicleConfig& v,
+                  double* first) {
+  auto bvh = tn::sim::MeshBvh::build(mesh);
+  EXPECT_TRUE(bvh.ok()) << bvh.status().message();
+  if (!bvh) return -1;
+  const Vector3d axes(v.radius_m, v.radius_m, v.half_height_m);
+  int contacts = 0;
+  for (double t = 0; t <= traj.duration(); t += 0.002) {
+    const Vector3d zb = tn::traj::thrust_axis(traj.acceleration(t));
+    // Any heading: the body is symmetric about z_b.
+    const Vector3d ref = std::fabs(zb.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
+    const Vector3d yb = zb.cross(ref).normalized();
+    Eigen::Matrix3d R;
+    R << yb.cross(zb), yb, zb;
+    if (bvh->ellipsoid_intersects(traj.position(t), R, axes)) {
+      if (contacts++ == 0 && first) *first = t;
+    }
+  }
+  return contacts;
+}
+
+void expect_no_contact_with_mesh(const tn::traj::Trajectory& traj, const tn::map::TriangleMesh& mesh,
+                                 const tn::VehicleConfig& v) {
+  double first = -1;
+  const int contacts = mesh_contacts(traj, mesh, v, &first);
+  EXPECT_EQ(contacts, 0) << "the body touches the exact mesh at " << contacts << " instants, first at t = " << first;
+}
+
 /// The kind of the piece flying at time t.
 tn::traj::PieceKind kind_at(const tn::traj::Trajectory& t, double time) {
   return t.pieces()[t.locate(time).first].kind;
@@ -92,22 +128,24 @@ TEST_P(MazeTest, SucceedsVerifiesAndCrossesEveryGapInSe3) {
   const PlanResult r = f.plan(world->mesh, world->bounds, world->start, world->goal);
   ASSERT_TRUE(r.ok) << r.reason;
   EXPECT_GE(r.se3_pieces, walls);
+  expect_no_contact_with_mesh(r.traj, world->mesh, f.vehicle);
   EXPECT_NEAR((r.traj.position(0) - world->start).norm(), 0, 1e-6);
   EXPECT_NEAR((r.traj.position(r.traj.duration()) - world->goal).norm(), 0, 1e-6);
   expect_gaps_crossed_by_se3(r.traj, world->gaps);
 }
 
 #ifndef TN_ACCEPTANCE
-const auto kMazes = ::testing::Values(std::pair{1, 1}, std::pair{1, 7}, std::pair{5, 2}, std::pair{10, 3});
+const auto kMazes =
+    ::testing::Values(std::pair{1, 1}, std::pair{1, 7}, std::pair{3, 11}, std::pair{5, 2}, std::pair{10, 3});
 #else
-// Cases that do not pass yet (issue 5 stays open for them); run with `ctest -L acceptance`.
-const auto kMazes = ::testing::Values(std::pair{3, 11});
+// Held-out seeds (never tuned on): the 10-wall mazes 100-109.
+const auto kMazes = ::testing::Values(std::pair{10, 100}, std::pair{10, 101}, std::pair{10, 102}, std::pair{10, 103},
+                                      std::pair{10, 104}, std::pair{10, 105}, std::pair{10, 106}, std::pair{10, 107},
+                                      std::pair{10, 108}, std::pair{10, 109});
 #endif
-INSTANTIATE_TEST_SUITE_P(Walls, MazeTest, kMazes,
-                         [](const auto& param_info) {
-                           return "walls" + std::to_string(param_info.param.first) + "_seed" +
-                                  std::to_string(param_info.param.second);
-                         });
+INSTANTIATE_TEST_SUITE_P(Walls, MazeTest, kMazes, [](const auto& param_info) {
+  return "walls" + std::to_string(param_info.param.first) + "_seed" + std::to_string(param_info.param.second);
+});
 
 /// A closed room 8 x 3 x 3 m with one wall across it at x = 4 holding one hole.
 [[maybe_unused]] tn::map::TriangleMesh room_with_hole(double length, double width, double tilt_rad) {
@@ -151,7 +189,6 @@ TEST(Planner, TiltedSlotIsPassedWithAttitude) {
   EXPECT_GE(r.se3_pieces, 1);
 }
 
-#else
 TEST(Planner, OfficeQuerySucceedsAndVerifies) {
   Fixture f;
   auto world = tn::map::make_office(std::string(TN_SOURCE_DIR) + "/data/worlds/office/office.stl");
@@ -159,6 +196,45 @@ TEST(Planner, OfficeQuerySucceedsAndVerifies) {
   const PlanResult r = f.plan(world->mesh, world->bounds, world->start, world->goal);
   ASSERT_TRUE(r.ok) << r.reason;
   EXPECT_GT(r.traj.length(), 20.5);
+  expect_no_contact_with_mesh(r.traj, world->mesh, f.vehicle);
+}
+
+TEST(Planner, ExactMeshCheckSeesAStraightFlightThroughAWall) {
+  // The negative control of expect_no_contact_with_mesh: straight through a maze wall.
+  tn::map::MazeOptions mo;
+  mo.walls = 1;
+  auto world = tn::map::make_maze(1, mo);
+  ASSERT_TRUE(world.ok()) << world.status().message();
+  tn::traj::Piece straight;
+  straight.duration = 4.0;
+  straight.coeffs.col(0) = world->start;
+  straight.coeffs.col(1) = (world->goal - world->start) / straight.duration;
+  tn::traj::Trajectory t;
+  t.append(straight);
+  double first = -1;
+  EXPECT_GT(mesh_contacts(t, world->mesh, Fixture().vehicle, &first), 0);
+}
+
+TEST(Planner, ParallelSe3SubproblemsGiveTheSerialPlan) {
+  // SE(3) sub-problems are solved on several threads; each depends only on its own segment, so
+  // the plan must equal the single-threaded one exactly (interleaved search: deterministic race).
+  tn::map::MazeOptions mo;
+  mo.walls = 3;
+  auto world = tn::map::make_maze(5, mo);
+  ASSERT_TRUE(world.ok()) << world.status().message();
+  Fixture serial, parallel;
+  serial.options.search.mode = parallel.options.search.mode = tn::search::SearchMode::kInterleaved;
+  serial.options.se3_threads = 1;
+  parallel.options.se3_threads = 3;
+  const PlanResult a = serial.plan(world->mesh, world->bounds, world->start, world->goal);
+  const PlanResult b = parallel.plan(world->mesh, world->bounds, world->start, world->goal);
+  ASSERT_TRUE(a.ok) << a.reason;
+  ASSERT_TRUE(b.ok) << b.reason;
+  ASSERT_EQ(a.traj.size(), b.traj.size());
+  for (std::size_t i = 0; i < a.traj.size(); ++i) {
+    EXPECT_EQ(a.traj.pieces()[i].duration, b.traj.pieces()[i].duration) << "piece " << i;
+    EXPECT_EQ(a.traj.pieces()[i].coeffs, b.traj.pieces()[i].coeffs) << "piece " << i;
+  }
 }
 #endif
 

@@ -27,6 +27,7 @@ Status PlannerOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("se3_approach", se3_approach_m, Range::Closed(0, 5), "m"));
   TN_RETURN_IF_ERROR(node.get("run_up_accel", run_up_accel_mps2, Range::OpenClosed(0, 100), "m/s^2"));
   TN_RETURN_IF_ERROR(node.get("timeout", timeout_s, Range::OpenClosed(0, 3600), "s"));
+  TN_RETURN_IF_ERROR(node.get("se3_threads", se3_threads, Range::Closed(0, 64), ""));
   if (node.has("bounds")) {
     Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
     TN_RETURN_IF_ERROR(node.get("bounds.min", lo, Range::Closed(-1e5, 1e5), "m"));

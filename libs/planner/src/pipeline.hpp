@@ -59,9 +59,7 @@ struct Context {
   bool holds_body(const corridor::Polytope& poly, const Vector3d& p) const {
     return poly.max_violation(p) <= -(vehicle.radius_m + opts.optim_se3.corridor_margin_m + 0.01);
   }
-  double nominal_speed() const {
-    return opts.nominal_speed_mps > 0 ? opts.nominal_speed_mps : 0.5 * vehicle.v_max_mps;
-  }
+  double nominal_speed() const { return opts.nominal_speed_mps > 0 ? opts.nominal_speed_mps : 0.5 * vehicle.v_max_mps; }
 };
 
 struct Se3Block {
@@ -82,10 +80,19 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
 /// Corridor options for SE(3) corridors (obstacle points as balls of the verifier + corridor margin).
 corridor::CorridorOptions se3_corridor_options(const Context& ctx);
 /// Point-seed corridors along q[from..to], consecutive ones overlapping.
-Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int to, std::vector<corridor::Polytope>& out);
+Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int to,
+                   std::vector<corridor::Polytope>& out);
 double polyline_length(const std::vector<Vector3d>& pts, std::size_t from = 0, std::size_t to = SIZE_MAX);
-/// SE(3) sub-problem around an HRS path (see planner.hpp, step 3).
-Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, double run_before, double run_after);
+/// SE(3) sub-problem around an HRS path (see planner.hpp, step 3). `blocked_seed`: skip the
+/// paper's line seeds and seed through the waypoints where the sphere does not fit (the fallback
+/// used anyway when the paper's method finds no narrow place).
+Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, double run_before, double run_after,
+                             bool blocked_seed = false);
+/// solve_se3 and its retries (other line-seed lengths, then the sphere-blocked seed).
+Expected<Se3Block> solve_se3_with_retries(Context& ctx, const std::vector<Vector3d>& q, double run_before,
+                                          double run_after);
+/// Length of the global trajectory between two times [m].
+double path_length(const traj::Trajectory& g, double t0, double t1);
 /// Samples of the global trajectory between two times every ~step metres (ends excluded).
 void append_samples(const traj::Trajectory& g, double t0, double t1, double step, std::vector<Vector3d>& out);
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <thread>
 
 #include "line_seed.hpp"
 #include "pipeline.hpp"
@@ -15,19 +17,22 @@ namespace tn::planner {
 using Eigen::Vector3d;
 using internal::append_samples;
 using internal::Context;
-using internal::polyline_length;
-using internal::solve_r3;
-using internal::solve_se3;
 using internal::LineSeed;
+using internal::polyline_length;
 using internal::Se3Block;
 using internal::Segment;
+using internal::solve_r3;
+using internal::solve_se3;
 using internal::StageTimer;
 
 const char* to_string(Method m) {
   switch (m) {
-    case Method::kMr: return "mr";
-    case Method::kHan: return "han";
-    case Method::kR3: return "r3";
+    case Method::kMr:
+      return "mr";
+    case Method::kHan:
+      return "han";
+    case Method::kR3:
+      return "r3";
   }
   return "?";
 }
@@ -41,7 +46,6 @@ Expected<Method> parse_method(const std::string& text) {
 
 // ---------------------------------------------------------------------------------------------
 namespace internal {
-
 
 optim::HPolytope to_h(const corridor::Polytope& p) { return optim::HPolytope{p.A, p.b}; }
 
@@ -69,7 +73,15 @@ std::vector<Vector3d> dedupe(const std::vector<Vector3d>& pts, double tol) {
 // ---------------------------------------------------------------------------------------------
 struct Planner::Impl {
   explicit Impl(const PlannerOptions& o) : mr(o.search) {}
-  search::MrSearch mr;
+  search::MrSearch mr;  // segment 0 (and the baselines)
+  // One MR-search per further segment: an HRS-won segment keeps its suspended LRS until its SE(3)
+  // sub-problem is decided, while the next segments are searched. Kept between plans.
+  std::vector<std::unique_ptr<search::MrSearch>> more;
+  search::MrSearch& for_segment(std::size_t i, const search::SearchOptions& o) {
+    if (i == 0) return mr;
+    while (more.size() < i) more.push_back(std::make_unique<search::MrSearch>(o));
+    return *more[i - 1];
+  }
 };
 
 Planner::Planner(const VehicleConfig& vehicle, const PlannerOptions& options)
@@ -77,7 +89,6 @@ Planner::Planner(const VehicleConfig& vehicle, const PlannerOptions& options)
 Planner::~Planner() = default;
 
 namespace internal {
-
 
 /// Greedy shortcut of `path` with sphere-clear straight legs no longer than max_leg_m.
 std::vector<Vector3d> shortcut(const Context& ctx, const std::vector<Vector3d>& path) {
@@ -151,7 +162,6 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
   return Error(ErrorCode::kFailed, "R3 optimisation: ", why);
 }
 
-
 /// Point-seed corridors along path[from..to] so that consecutive ones overlap: each next seed is
 /// the farthest waypoint still inside the current polytope.
 corridor::CorridorOptions se3_corridor_options(const Context& ctx) {
@@ -194,7 +204,8 @@ double polyline_length(const std::vector<Vector3d>& pts, std::size_t from, std::
 
 /// `run_before` / `run_after`: path length available to the neighbouring R3 pieces [m] (to reach
 /// the block's entry speed from the previous state, and to stop after it at the goal).
-Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, double run_before, double run_after) {
+Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, double run_before, double run_after,
+                             bool blocked_seed) {
   const int n = static_cast<int>(q.size());
   if (n < 2) return Error(ErrorCode::kFailed, "HRS path too short");
   const double r = ctx.vehicle.radius_m;
@@ -202,7 +213,39 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   std::vector<LineSeed> seeds;
   {
     StageTimer t(ctx.result.timing_s, "corridor");
-    seeds = internal::line_seeds(q, ctx.maps.hrm_raw, range, ctx.opts.min_line_seed_m);
+    if (!blocked_seed) seeds = internal::line_seeds(q, ctx.maps.hrm_raw, range, ctx.opts.min_line_seed_m);
+    if (blocked_seed) {
+      // The last retry when the paper's seeds failed, or found no narrow place (e.g. the path
+      // passes near the end of a slot, where the ray away from the nearest cell runs along the
+      // slot, and point corridors chained through the gap may overlap too thinly for the body, the
+      // paper's Fig. 4): a line seed through the waypoints where the sphere does not fit.
+      LineSeed fb;
+      Vector3d dir = Vector3d::Zero(), c = Vector3d::Zero();
+      for (int i = 0; i < n; ++i) {
+        if (ctx.sphere_free(q[i])) continue;
+        if (fb.count == 0) fb.first = i;
+        fb.last = i;
+        ++fb.count;
+        c += q[i];
+        const Vector3d tangent = q[std::min(i + 1, n - 1)] - q[std::max(i - 1, 0)];
+        if (tangent.norm() > 1e-9) dir += tangent.normalized();
+      }
+      if (fb.count >= 2 && dir.norm() > 1e-9) {
+        fb.direction = dir.normalized();
+        c /= fb.count;
+        double lo = 1e300, hi = -1e300;
+        for (int i = fb.first; i <= fb.last; ++i) {
+          const double along = (q[i] - c).dot(fb.direction);
+          lo = std::min(lo, along);
+          hi = std::max(hi, along);
+        }
+        // The sphere-blocked stretch extends r on each side of the narrow place itself.
+        const double len = std::max(hi - lo - 2 * r, ctx.opts.min_line_seed_m);
+        fb.midpoint = c + 0.5 * (lo + hi) * fb.direction;
+        fb.length = len;
+        seeds.push_back(fb);
+      }
+    }
   }
   // The narrow part: from the first to the last narrow waypoint (or the whole path if none).
   int nb = 0, ne = n - 1;
@@ -298,15 +341,16 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
 
   if (log::level() <= log::Level::kDebug) {
     for (const auto& s : seeds)
-      log::debug("line seed: a (", s.a().transpose(), ") b (", s.b().transpose(), ") |N| = ", s.count, " idx ",
-                 s.first, "..", s.last);
+      log::debug("line seed: a (", s.a().transpose(), ") b (", s.b().transpose(), ") |N| = ", s.count, " idx ", s.first,
+                 "..", s.last);
     log::debug("SE(3) block q[", qb, "] = (", q[qb].transpose(), ") .. q[", qe, "] = (", q[qe].transpose(), "), ",
                polys.size(), " corridors");
     for (std::size_t i = 0; i < polys.size(); ++i) {
       const auto ball = corridor::chebyshev_center(polys[i]);
-      log::debug("  P", i, ": ", polys[i].num_planes(), " planes, inscribed r = ", ball.radius, " at (",
-                 ball.center.transpose(), ")",
-                 i + 1 < polys.size() ? str(", overlap r = ", corridor::overlap_ball_radius(polys[i], polys[i + 1])) : "");
+      log::debug(
+          "  P", i, ": ", polys[i].num_planes(), " planes, inscribed r = ", ball.radius, " at (",
+          ball.center.transpose(), ")",
+          i + 1 < polys.size() ? str(", overlap r = ", corridor::overlap_ball_radius(polys[i], polys[i + 1])) : "");
     }
   }
   optim::OptimProblem prob;
@@ -406,6 +450,68 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   return block;
 }
 
+/// solve_se3 with the paper's line seeds, then other seed lengths (they move P1 and P3), then a
+/// seed through the waypoints where the sphere does not fit.
+Expected<Se3Block> solve_se3_with_retries(Context& ctx, const std::vector<Vector3d>& qd, double run_before,
+                                          double run_after) {
+  const PlannerOptions& opts = ctx.opts;
+  auto block = solve_se3(ctx, qd, run_before, run_after, false);
+  const double range = opts.line_seed_range_m > 0 ? opts.line_seed_range_m : 2 * ctx.vehicle.radius_m;
+  std::vector<LineSeed> seeds0;
+  if (!block) {
+    StageTimer t(ctx.result.timing_s, "corridor");
+    seeds0 = internal::line_seeds(qd, ctx.maps.hrm_raw, range, opts.min_line_seed_m);
+  }
+  for (const double len : {0.4, 0.9, -1.0}) {
+    if (block || len == opts.min_line_seed_m) continue;
+    const bool blocked = len < 0;
+    if (!blocked) {
+      // Only when the other length changes a seed (else the same corridors fail again).
+      std::vector<LineSeed> seeds1;
+      {
+        StageTimer t(ctx.result.timing_s, "corridor");
+        seeds1 = internal::line_seeds(qd, ctx.maps.hrm_raw, range, len);
+      }
+      const bool same = seeds1.size() == seeds0.size() &&
+                        std::equal(seeds0.begin(), seeds0.end(), seeds1.begin(), [](const auto& x, const auto& y) {
+                          return (x.a() - y.a()).norm() < 1e-6 && (x.b() - y.b()).norm() < 1e-6;
+                        });
+      if (same) continue;
+    }
+    PlannerOptions alt = opts;
+    if (!blocked) alt.min_line_seed_m = len;
+    Context alt_ctx{ctx.maps, ctx.vehicle, alt, ctx.result};
+    alt_ctx.point_margin = ctx.point_margin;
+    alt_ctx.body_clearance = ctx.body_clearance;
+    alt_ctx.end_clearance = ctx.end_clearance;
+    auto retry = solve_se3(alt_ctx, qd, run_before, run_after, blocked);
+    if (retry) {
+      block = std::move(retry);
+    } else {
+      block = Status(block.status().code(),
+                     block.status().message() +
+                         (blocked ? std::string("; with a seed through the sphere-blocked waypoints: ")
+                                  : "; with a " + str(len) + " m line seed: ") +
+                         retry.status().message());
+    }
+  }
+  return block;
+}
+
+/// Length of the global trajectory between two times [m] (sampled).
+double path_length(const traj::Trajectory& g, double t0, double t1) {
+  if (t1 <= t0) return 0.0;
+  const int n = std::max(2, static_cast<int>(std::ceil((t1 - t0) / 0.02)));
+  double len = 0;
+  Vector3d prev = g.position(t0);
+  for (int i = 1; i <= n; ++i) {
+    const Vector3d p = g.position(t0 + (t1 - t0) * i / n);
+    len += (p - prev).norm();
+    prev = p;
+  }
+  return len;
+}
+
 /// Samples the global trajectory between two times every ~step metres (both ends excluded).
 void append_samples(const traj::Trajectory& g, double t0, double t1, double step, std::vector<Vector3d>& out) {
   if (t1 <= t0) return;
@@ -458,18 +564,24 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     segments = internal::colliding_segments(global, maps.lrm, so);
   }
 
-  // 2–3. Decide every segment; solve SE(3) blocks; collect the R3 polylines between them.
-  std::vector<std::vector<Vector3d>> chunks(1, std::vector<Vector3d>{start.p});
-  std::vector<Se3Block> blocks;
-  const double sample_step = 0.5;
-  double t_cursor = 0.0;
+  // 2. MR-search on every segment (each with its own MrSearch, so that an HRS-won segment keeps its
+  // suspended LRS for a possible wake-up).
+  struct Work {
+    SegmentReport rep;
+    search::MrSearch* mr = nullptr;
+    search::MrDecision dec;
+    std::vector<Vector3d> qd;  // HRS path, densified
+    double run_before = 0, run_after = 0;
+    Expected<Se3Block> block = Status(ErrorCode::kInternal, "not solved");
+    PlanResult scratch;  // the task's own timing and diagnostics (merged afterwards)
+  };
+  std::vector<Work> work(segments.size());
   for (std::size_t si = 0; si < segments.size(); ++si) {
     const Segment& seg = segments[si];
-    SegmentReport rep;
-    rep.s = seg.s;
-    rep.e = seg.e;
-    append_samples(global, t_cursor, seg.t_begin, sample_step, chunks.back());
-    if (!seg.from_start) chunks.back().push_back(seg.s);
+    Work& w = work[si];
+    w.rep.s = seg.s;
+    w.rep.e = seg.e;
+    w.mr = &impl_->for_segment(si, options_.search);
     Expected<search::MrDecision> dec = Status(ErrorCode::kInternal, "not searched");
     {
       // A search that exhausts its window may only lack room for the detour: grow the window
@@ -478,85 +590,110 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       search::SearchOptions so = options_.search;
       const double map_extent = maps.bounds.size().maxCoeff();
       for (int attempt = 0;; ++attempt) {
-        if (Status st = impl_->mr.set_options(so); !st.ok()) return fail("search options: " + st.message());
-        dec = impl_->mr.search(maps.hrm, maps.lrm, seg.s, seg.e);
+        if (Status st = w.mr->set_options(so); !st.ok()) return fail("search options: " + st.message());
+        dec = w.mr->search(maps.hrm, maps.lrm, seg.s, seg.e);
         if (!dec || dec->winner != search::Winner::kNone) break;
-        const bool window_bound = dec->lrs.reason == search::FailReason::kExhausted ||
-                                  dec->hrs.reason == search::FailReason::kExhausted;
+        const bool window_bound =
+            dec->lrs.reason == search::FailReason::kExhausted || dec->hrs.reason == search::FailReason::kExhausted;
         if (!window_bound || so.window_margin_m >= map_extent || attempt >= 3) break;
         so.window_margin_m = std::min(3.0 * so.window_margin_m, map_extent);
       }
     }
     if (!dec) return fail(str("segment ", si, ": ", dec.status().message()));
     if (dec->winner == search::Winner::kNone) {
-      rep.decision = "failed";
-      rep.note = dec->reason;
-      result.segments.push_back(rep);
-      return fail(str("segment ", si, " (", seg.s.transpose(), ") -> (", seg.e.transpose(), "): no path: ", dec->reason));
+      w.rep.decision = "failed";
+      w.rep.note = dec->reason;
+      for (std::size_t k = 0; k <= si; ++k) result.segments.push_back(work[k].rep);
+      return fail(
+          str("segment ", si, " (", seg.s.transpose(), ") -> (", seg.e.transpose(), "): no path: ", dec->reason));
     }
-    if (dec->winner == search::Winner::kLRS) {
-      rep.decision = "R3";
-      chunks.back().insert(chunks.back().end(), dec->path.begin(), dec->path.end());
-    } else {
-      const double run_before = polyline_length(chunks.back());
-      const Vector3d next = si + 1 < segments.size() ? segments[si + 1].s : goal.p;
-      const double run_after = (next - seg.e).norm();
+    w.dec = std::move(*dec);
+    if (w.dec.winner == search::Winner::kHRS) {
       // The HRS path resampled at a quarter HRM cell, so that a thin wall's hole holds several
       // waypoints (the line seed needs at least two narrow ones).
-      const std::vector<Vector3d> qd = internal::densify(dec->path, 0.25 * maps.hrm.resolution());
-      auto block = solve_se3(ctx, qd, run_before, run_after);
-      // The line seed's length decides where P1 and P3 sit; other lengths give other corridors.
-      const double range = options_.line_seed_range_m > 0 ? options_.line_seed_range_m : 2 * vehicle_.radius_m;
-      const auto seeds0 = internal::line_seeds(qd, maps.hrm_raw, range, options_.min_line_seed_m);
-      for (const double len : {0.4, 0.9}) {
-        if (block || len == options_.min_line_seed_m) continue;
-        // Only when the other length changes a seed (else the same corridors fail again).
-        const auto seeds1 = internal::line_seeds(qd, maps.hrm_raw, range, len);
-        const bool same = seeds1.size() == seeds0.size() &&
-                          std::equal(seeds0.begin(), seeds0.end(), seeds1.begin(), [](const auto& x, const auto& y) {
-                            return (x.a() - y.a()).norm() < 1e-6 && (x.b() - y.b()).norm() < 1e-6;
-                          });
-        if (same) continue;
-        PlannerOptions alt = options_;
-        alt.min_line_seed_m = len;
-        Context alt_ctx{maps, vehicle_, alt, result};
-        alt_ctx.point_margin = ctx.point_margin;
-        alt_ctx.body_clearance = ctx.body_clearance;
-        alt_ctx.end_clearance = ctx.end_clearance;
-        auto retry = solve_se3(alt_ctx, qd, run_before, run_after);
-        if (retry) {
-          block = std::move(retry);
-        } else {
-          block = Status(block.status().code(), block.status().message() + "; with a " + str(len) +
-                                                    " m line seed: " + retry.status().message());
-        }
-      }
-      if (block) {
-        rep.decision = "SE3";
-        const auto& q = qd;
-        chunks.back().insert(chunks.back().end(), q.begin(), q.begin() + block->q_begin + 1);
-        chunks.emplace_back(q.begin() + block->q_end, q.end());
-        blocks.push_back(std::move(*block));
-      } else {
-        rep.decision = "SE3->R3";
-        rep.note = block.status().message();
-        Expected<std::vector<Vector3d>> lrs = Status(ErrorCode::kInternal, "LRS not resumable");
-        {
-          StageTimer t(result.timing_s, "search");
-          if (impl_->mr.lrs_resumable()) lrs = impl_->mr.wake_lrs();
-        }
-        if (!lrs) {
-          result.segments.push_back(rep);
-          return fail(str("segment ", si, ": SE(3) failed (", block.status().message(), ") and the woken LRS found no detour (",
-                          lrs.status().message(), ")"));
-        }
-        chunks.back().insert(chunks.back().end(), lrs->begin(), lrs->end());
-      }
+      w.qd = internal::densify(w.dec.path, 0.25 * maps.hrm.resolution());
+      // Room for the neighbouring R3 pieces to reach / shed the block's speed: the global
+      // trajectory's free stretch before and after this segment.
+      const double from = si == 0 ? 0.0 : segments[si - 1].t_end;
+      w.run_before = si == 0 && seg.from_start ? 0.0 : internal::path_length(global, from, seg.t_begin);
+      const double to = si + 1 < segments.size() ? segments[si + 1].t_begin : global.duration();
+      w.run_after = seg.to_goal ? 0.0 : internal::path_length(global, seg.t_end, to);
     }
-    result.segments.push_back(rep);
+  }
+
+  // 3. SE(3) sub-problems of the HRS-won segments: independent of each other, solved in parallel
+  // (at most PlannerOptions::se3_threads, the calling thread included; threads inherit its
+  // scheduling policy). Deterministic: each result depends only on its own segment.
+  std::vector<std::size_t> tasks;
+  for (std::size_t si = 0; si < work.size(); ++si)
+    if (work[si].dec.winner == search::Winner::kHRS) tasks.push_back(si);
+  {
+    Stopwatch wall;
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+      for (std::size_t k; (k = next.fetch_add(1)) < tasks.size();) {
+        Work& w = work[tasks[k]];
+        for (const char* key : {"corridor", "se3", "verify"}) w.scratch.timing_s[key] = 0.0;
+        Context wctx{maps, vehicle_, options_, w.scratch};
+        wctx.point_margin = ctx.point_margin;
+        wctx.body_clearance = ctx.body_clearance;
+        wctx.end_clearance = ctx.end_clearance;
+        w.block = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
+      }
+    };
+    const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int nthreads =
+        std::min<int>(static_cast<int>(tasks.size()), options_.se3_threads > 0 ? options_.se3_threads : hw);
+    std::vector<std::thread> pool;
+    for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker);
+    worker();
+    for (auto& th : pool) th.join();
+    result.se3_wall_s = wall.elapsed_s();
+    for (std::size_t si : tasks) {
+      for (const auto& [key, v] : work[si].scratch.timing_s) result.timing_s[key] += v;
+      if (!work[si].block && !work[si].scratch.rejected.empty()) result.rejected = work[si].scratch.rejected;
+    }
+  }
+
+  // Collect the R3 polylines between the blocks (in flight order); a failed SE(3) sub-problem
+  // wakes its segment's suspended LRS for a detour.
+  std::vector<std::vector<Vector3d>> chunks(1, std::vector<Vector3d>{start.p});
+  std::vector<Se3Block> blocks;
+  const double sample_step = 0.5;
+  double t_cursor = 0.0;
+  for (std::size_t si = 0; si < segments.size(); ++si) {
+    const Segment& seg = segments[si];
+    Work& w = work[si];
+    append_samples(global, t_cursor, seg.t_begin, sample_step, chunks.back());
+    if (!seg.from_start) chunks.back().push_back(seg.s);
+    if (w.dec.winner == search::Winner::kLRS) {
+      w.rep.decision = "R3";
+      chunks.back().insert(chunks.back().end(), w.dec.path.begin(), w.dec.path.end());
+    } else if (w.block) {
+      w.rep.decision = "SE3";
+      const auto& q = w.qd;
+      chunks.back().insert(chunks.back().end(), q.begin(), q.begin() + w.block->q_begin + 1);
+      chunks.emplace_back(q.begin() + w.block->q_end, q.end());
+      blocks.push_back(std::move(*w.block));
+    } else {
+      w.rep.decision = "SE3->R3";
+      w.rep.note = w.block.status().message();
+      Expected<std::vector<Vector3d>> lrs = Status(ErrorCode::kInternal, "LRS not resumable");
+      {
+        StageTimer t(result.timing_s, "search");
+        if (w.mr->lrs_resumable()) lrs = w.mr->wake_lrs();
+      }
+      if (!lrs) {
+        for (std::size_t k = 0; k <= si; ++k) result.segments.push_back(work[k].rep);
+        return fail(str("segment ", si, ": SE(3) failed (", w.block.status().message(),
+                        ") and the woken LRS found no detour (", lrs.status().message(), ")"));
+      }
+      chunks.back().insert(chunks.back().end(), lrs->begin(), lrs->end());
+    }
     if (!seg.to_goal) chunks.back().push_back(seg.e);
     t_cursor = seg.t_end;
   }
+  for (const Work& w : work) result.segments.push_back(w.rep);
   append_samples(global, t_cursor, global.duration(), sample_step, chunks.back());
   chunks.back().push_back(goal.p);
 

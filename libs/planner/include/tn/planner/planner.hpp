@@ -56,11 +56,12 @@ struct PlannerOptions {
   double corridor_margin_m = 0.01;  ///< Corridor planes keep verifier margin + this from every point [m], [0, 0.2].
   double nominal_speed_mps = 0.0;   ///< Initial-guess speed [m/s]; 0 → v_max / 2. [0, 30].
   double se3_approach_m = 0.8;      ///< Path kept in the SE(3) block on each side of a narrow place [m], [0, 5].
-  double run_up_accel_mps2 = 4.0;   ///< SE(3) end-speed reference: v² = 2·this·(room before/after) [m/s²], (0, 100].
-  double max_leg_m = 3.0;           ///< Longest straight leg of an R3 corridor chain [m], (0, 20].
-  double timeout_s = 60.0;          ///< Whole-plan safety-net time limit [s], (0, 3600].
-  bool bounds_set = false;          ///< Map bounds from config (`bounds: {min, max}`) instead of the cloud's box.
-  map::Aabb bounds;                 ///< [m], ENU.
+  double run_up_accel_mps2 = 4.0;  ///< SE(3) end-speed reference: v² = 2·this·(room before/after) [m/s²], (0, 100].
+  double max_leg_m = 3.0;          ///< Longest straight leg of an R3 corridor chain [m], (0, 20].
+  double timeout_s = 60.0;         ///< Whole-plan safety-net time limit [s], (0, 3600].
+  int se3_threads = 0;             ///< Threads solving SE(3) sub-problems in parallel; 0 → one per core. [0, 64].
+  bool bounds_set = false;         ///< Map bounds from config (`bounds: {min, max}`) instead of the cloud's box.
+  map::Aabb bounds;                ///< [m], ENU.
 
   /// Reads every key of a planner config map (see config/planner.yaml).
   Status load(const ConfigNode& node);
@@ -77,11 +78,14 @@ struct SegmentReport {
 
 struct PlanResult {
   bool ok = false;
-  std::string reason;                  ///< Why it failed ("" when ok).
-  traj::Trajectory traj;               ///< Verified trajectory (empty unless ok).
-  traj::Trajectory rejected;           ///< When the final verification failed: what was rejected (diagnostics only).
-  double planning_time_s = 0.0;        ///< Wall time of plan() on maps already built.
-  std::map<std::string, double> timing_s;  ///< lqmt, search, corridor, se3, r3, verify [s].
+  std::string reason;            ///< Why it failed ("" when ok).
+  traj::Trajectory traj;         ///< Verified trajectory (empty unless ok).
+  traj::Trajectory rejected;     ///< When the final verification failed: what was rejected (diagnostics only).
+  double planning_time_s = 0.0;  ///< Wall time of plan() on maps already built.
+  /// lqmt, search, corridor, se3, r3, verify [s]: each stage's time summed over the threads that
+  /// ran it (the SE(3) sub-problems run in parallel), so they may add up to more than the wall time.
+  std::map<std::string, double> timing_s;
+  double se3_wall_s = 0.0;  ///< Wall time of the (parallel) SE(3) stage [s].
   std::vector<SegmentReport> segments;
   int se3_pieces = 0;
 };
