@@ -45,3 +45,25 @@ target_include_directories(test_ops_mission PRIVATE ${PROJECT_SOURCE_DIR}/tests/
 add_dependencies(test_ops_mission tn)
 target_compile_definitions(test_ops_mission PRIVATE TN_TOOL="$<TARGET_FILE:tn>")
 set_tests_properties(test_ops_mission PROPERTIES RUN_SERIAL TRUE)
+
+# systemd units (config/systemd): `systemd-analyze verify` with the paths pointing into this build.
+if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tracker)
+  add_test(NAME test_ops_systemd_units
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_units.sh ${PROJECT_SOURCE_DIR}/config/systemd
+                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_ops_systemd_units PROPERTIES LABELS ops TIMEOUT 60)
+
+  # sd_notify READY / WATCHDOG (and the SIGUSR2 stall) against a NOTIFY_SOCKET the test owns.
+  tn_add_gtest(test_ops_notify
+    SOURCES test_notify.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport
+    LABELS integration
+    TIMEOUT 180)
+  target_include_directories(test_ops_notify PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                     ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(test_ops_notify tn-driver tn-mapper tn-planner tn-tracker)
+  target_compile_definitions(test_ops_notify PRIVATE TN_DRIVER="$<TARGET_FILE:tn-driver>"
+                             TN_MAPPER="$<TARGET_FILE:tn-mapper>" TN_PLANNER="$<TARGET_FILE:tn-planner>"
+                             TN_TRACKER="$<TARGET_FILE:tn-tracker>")
+  set_tests_properties(test_ops_notify PROPERTIES RUN_SERIAL TRUE)
+endif()
