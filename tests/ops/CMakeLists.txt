@@ -67,3 +67,7 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
                              TN_TRACKER="$<TARGET_FILE:tn-tracker>")
   set_tests_properties(test_ops_notify PROPERTIES RUN_SERIAL TRUE)
 endif()
+
+# docker/Dockerfile, checked statically (no Docker engine on these machines).
+add_test(NAME test_ops_dockerfile COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_dockerfile.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_ops_dockerfile PROPERTIES LABELS ops TIMEOUT 30)
