@@ -27,6 +27,9 @@ verify:
   safety_margin: 0.04     # [m] >= covering radius of the obstacle cloud (5 cm sampling -> 3.75 cm)
 optim_se3:
   default_pieces_per_corridor: 2   # first attempt; the planner retries with 3 and 1
+  # A feasible result after 100 iterations is accepted (it is verified like any other); more
+  # iterations shorten a block by a few per cent at 3-4x the time.
+  lbfgs: {max_iterations: 100}
   # Cost scale: the time weight must dominate snap energy for a tilted pass (else the optimum is a
   # slow wind-up loop before each gap) and the penalties must dominate time (else it cuts corners).
   weights: {time: 16384, corridor: 1.28e7, velocity: 1.28e6, acceleration: 1.28e6, jerk: 1.28e5, thrust: 1.28e6, body_rate: 1.28e6,

@@ -19,7 +19,10 @@ if [ "${TN_SKIP_ASAN:-0}" != "1" ]; then
   if [ "${CI:-}" = "true" ]; then werror=ON; fi
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTN_SANITIZE=address,undefined \
     -DTN_BUILD_BENCHMARKS=OFF -DTN_WERROR=$werror >/dev/null
-  cmake --build build-asan -j"$(nproc)"
+  # Only what the unit tests need (the daemons, tools and integration tests are not run here).
+  targets=$(cd build-asan && ctest -N -L unit | sed -n 's/^ *Test *#[0-9]*: *//p')
+  # shellcheck disable=SC2086
+  cmake --build build-asan -j"$(nproc)" --target $targets
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
      ctest --output-on-failure -j2 -L unit --timeout 900)
 fi

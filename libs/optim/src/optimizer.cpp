@@ -326,10 +326,17 @@ double TrajectoryOptimizer::Impl::penalties() {
         }
       }
       // Body rate.
-      if (w_w > 0.0) {
-        const double wn = std::sqrt(body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw).value);
+      // The tilt rate |ż_b| = |(I − z_b z_bᵀ) j| / |a + g e3| is at most |j| / |a + g e3|: below the
+      // limit that bound proves the penalty zero without the full evaluation.
+      const bool rate_surely_ok = !opt.body_rate_includes_yaw &&
+                                  j.squaredNorm() <= prob.body_rate_max * prob.body_rate_max *
+                                                         Eigen::Vector3d(a.x(), a.y(), a.z() + kGravity).squaredNorm();
+      if (w_w > 0.0 && !rate_surely_ok) {
+        const double wn = std::sqrt(
+            body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw).value);
         if (wn > 0.0 && smoothed_l1(wn - prob.body_rate_max, mu, f, df)) {
-          const RateNormSq rs = body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, true, opt.body_rate_includes_yaw);
+          const RateNormSq rs =
+              body_rate_sq(v, a, j, opt.yaw_rate_epsilon_mps, kGravity, true, opt.body_rate_includes_yaw);
           pf[kFamRate] += w_w * f;
           const double k = w_w * df / (2.0 * wn);
           gv += k * rs.grad_v;
@@ -455,7 +462,9 @@ double TrajectoryOptimizer::Impl::worst(const traj::Trajectory& t, std::string* 
       note(kFamJerk, st.j.norm() - prob.j_max, static_cast<int>(i));
       note(kFamThrust, std::max(fz - prob.thrust_max, prob.thrust_min - fz), static_cast<int>(i));
       note(kFamRate,
-           std::sqrt(body_rate_sq(st.v, st.a, st.j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw).value) -
+           std::sqrt(
+               body_rate_sq(st.v, st.a, st.j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw)
+                   .value) -
                prob.body_rate_max,
            static_cast<int>(i));
     }

@@ -115,34 +115,50 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
   if (path.size() < 2) path = {head.p, tail.p};
   path.front() = head.p;
   path.back() = tail.p;
-  std::vector<Vector3d> legs;
-  {
-    StageTimer t(ctx.result.timing_s, "corridor");
-    legs = shortcut(ctx, path);
-  }
   optim::OptimProblem prob;
   prob.set_vehicle(ctx.vehicle);
   prob.kind = traj::PieceKind::kR3;
   prob.head = head;
   prob.tail = tail;
-  {
-    // C-space of the sphere: every obstacle point is a ball of radius r + margin.
+  // Legs no longer than max_leg (then, if every setting failed, legs of at most 1 m: more, smaller
+  // corridors whose overlaps follow the path more closely around obstacles).
+  std::vector<Vector3d> legs;
+  auto build = [&](double max_leg) -> Status {
     StageTimer t(ctx.result.timing_s, "corridor");
+    PlannerOptions o = ctx.opts;
+    o.max_leg_m = max_leg;
+    Context leg_ctx{ctx.maps, ctx.vehicle, o, ctx.result};
+    leg_ctx.body_clearance = ctx.body_clearance;
+    legs = shortcut(leg_ctx, path);
+    // C-space of the sphere: every obstacle point is a ball of radius r + margin.
     corridor::CorridorOptions co = ctx.opts.corridor;
     co.point_margin_m = ctx.vehicle.radius_m + ctx.point_margin;
+    prob.corridors.clear();
     for (std::size_t i = 0; i + 1 < legs.size(); ++i) {
       auto c = corridor::line_corridor(legs[i], legs[i + 1], ctx.maps.points, co);
       if (!c) return c.status().with_context("R3 corridor");
       prob.corridors.push_back(to_h(c->poly));
     }
-  }
-  // Initial waypoints: the legs' vertices, and evenly spaced points inside legs split into pieces.
+    return Status::Ok();
+  };
   // Pieces per leg: the configured count, then one more, then one fewer (a short leg that must
   // absorb a fast SE(3) end state may need more freedom, a long easy one fewer).
   const int k0 = std::max(1, ctx.opts.optim_r3.default_pieces_per_corridor);
-  const std::size_t nlegs = legs.size() - 1;
+  const double short_leg = std::min(1.0, ctx.opts.max_leg_m);
+  const std::array<std::pair<double, int>, 4> attempts = {
+      std::pair{ctx.opts.max_leg_m, k0}, std::pair{ctx.opts.max_leg_m, k0 + 1},
+      std::pair{ctx.opts.max_leg_m, std::max(1, k0 - 1)}, std::pair{short_leg, k0}};
   std::string why;
-  for (const int k : {k0, k0 + 1, std::max(1, k0 - 1)}) {
+  double built_for = -1;
+  for (const auto& [max_leg, k] : attempts) {
+    if (max_leg != built_for) {
+      const std::size_t before = legs.size();
+      TN_RETURN_IF_ERROR(build(max_leg));
+      if (built_for > 0 && legs.size() == before) continue;  // the same legs again
+      built_for = max_leg;
+    }
+    // Initial waypoints: the legs' vertices, and evenly spaced points inside legs split into pieces.
+    const std::size_t nlegs = legs.size() - 1;
     prob.pieces_per_corridor.assign(nlegs, k);
     prob.initial_waypoints.resize(3, static_cast<Eigen::Index>(nlegs * k - 1));
     Eigen::Index col = 0;
@@ -157,7 +173,8 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
     if (!r.status.ok()) return r.status.with_context("R3 optimisation");
     if (r.summary.feasible) return r.traj;
     ctx.result.rejected = r.traj;  // diagnostics only
-    why += str(why.empty() ? "" : "; ", k, " piece(s) per leg: infeasible: ", r.summary.brief());
+    why += str(why.empty() ? "" : "; ", nlegs, " legs of <= ", max_leg, " m, ", k,
+               " piece(s) per leg: infeasible: ", r.summary.brief());
   }
   return Error(ErrorCode::kFailed, "R3 optimisation: ", why);
 }
@@ -425,6 +442,7 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
     {
       StageTimer t(ctx.result.timing_s, "se3");
       res = optim::optimize(prob, oo);
+      log::debug("SE(3) attempt ", k + 1, " (", polys.size(), " corridors): ", res.summary.brief());
     }
     if (!res.status.ok()) return res.status.with_context("SE(3) optimisation");
     if (!res.summary.feasible) {
@@ -529,7 +547,10 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   Context ctx{maps, vehicle_, options_, result};
   // Corridor planes are pushed back from every obstacle point by the verifier's margin plus the
   // corridor margin (SE(3): the ellipsoid must stay inside), and by r more for R3 (the sphere).
-  ctx.point_margin = options_.verify.safety_margin_m + options_.corridor_margin_m;
+  // The optimisers accept a result that crosses a face by up to their corridor tolerance: keep that
+  // much more, so that an accepted result always passes the verifier's margin.
+  ctx.point_margin = options_.verify.safety_margin_m + options_.corridor_margin_m +
+                     std::max(options_.optim_se3.corridor_tolerance_m, options_.optim_r3.corridor_tolerance_m);
   ctx.body_clearance = vehicle_.radius_m + options_.verify.safety_margin_m;
   ctx.end_clearance = vehicle_.radius_m + ctx.point_margin +
                       std::max(options_.optim_se3.corridor_margin_m, options_.optim_r3.corridor_margin_m) + 0.02;
