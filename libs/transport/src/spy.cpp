@@ -406,8 +406,33 @@ class Renderer {
   int max_items_;
 };
 
-struct DiscoveredType {
-  types::DynamicType_ptr type;
+/// What a RawSizeType reader takes: the size of the serialized sample, nothing decoded.
+struct RawSample {
+  std::size_t bytes = 0;
+};
+
+/// A type support that only measures samples (for rates of big messages: Fast DDS 2.9 decodes a
+/// 300 KB point cloud into DynamicData far slower than it arrives). Matches by type name.
+class RawSizeType final : public dds::TopicDataType {
+ public:
+  explicit RawSizeType(const std::string& name) {
+    setName(name.c_str());
+    m_typeSize = 1024;  // initial payload buffers; PREALLOCATED_WITH_REALLOC grows them
+    m_isGetKeyDefined = false;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void*, rtps::SerializedPayload_t*) override { return false; }
+  bool deserialize(rtps::SerializedPayload_t* payload, void* data) override {
+    static_cast<RawSample*>(data)->bytes = payload->length;
+    return true;
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void*) override {
+    return [] { return 0u; };
+  }
+  void* createData() override { return new RawSample(); }
+  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
+  bool getKey(void*, rtps::InstanceHandle_t*, bool) override { return false; }
 };
 
 }  // namespace
@@ -518,7 +543,7 @@ struct TopicReader::Impl : public dds::DataReaderListener {
   dds::Topic* dds_topic = nullptr;
   dds::DataReader* reader = nullptr;
   types::DynamicType_ptr type;
-  types::DynamicPubSubType* pubsub = nullptr;  // owned by the participant's TypeSupport registry
+  types::DynamicPubSubType* pubsub = nullptr;  // decode mode; owned by the participant's type registry
   types::DynamicData_ptr data;
   ReadOptions options;
   std::function<void(const Sample&)> on_sample;
@@ -530,6 +555,18 @@ struct TopicReader::Impl : public dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(cb_mu);
     if (stopped) return;
     dds::SampleInfo info;
+    if (!options.decode) {
+      RawSample raw;
+      while (r->take_next_sample(&raw, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        Sample s;
+        s.receive_steady_ns = SteadyClock().now();
+        s.source_stamp_ns = static_cast<TimeNs>(info.source_timestamp.to_ns());
+        s.cdr_bytes = raw.bytes;
+        on_sample(s);
+      }
+      return;
+    }
     for (;;) {
       // A fresh DynamicData per sample: Fast DDS 2.9 deserializing into a reused one keeps the
       // old items of a sequence that arrives empty (caught by tests/ops).
@@ -678,12 +715,14 @@ Expected<std::unique_ptr<TopicReader>> Spy::read(const std::string& topic, const
       if (e.has_type_object) ++writers_with_type;
       all_reliable = all_reliable && e.reliable;
       all_transient = all_transient && e.transient_local;
-      if (auto it = impl_->types.find(e.type); it != impl_->types.end()) {
+      if (!options.decode) {
+        type_name = e.type;  // sizes and times only: any writer will do
+      } else if (auto it = impl_->types.find(e.type); it != impl_->types.end()) {
         type = it->second;
         type_name = e.type;
       }
     }
-    return type != nullptr;
+    return options.decode ? type != nullptr : !type_name.empty();
   };
   while (!look()) {
     if (impl_->cv.wait_until(lock, deadline) == std::cv_status::timeout && !look()) {
@@ -719,7 +758,13 @@ Expected<std::unique_ptr<TopicReader>> Spy::read(const std::string& topic, const
   r->reliable = all_reliable;
   r->transient_local = all_transient && options.history;
 
-  if (impl_->participant->find_type(type_name).empty()) {
+  if (!options.decode) {
+    if (impl_->participant->find_type(type_name).empty()) {
+      dds::TypeSupport ts(new RawSizeType(type_name));
+      if (ts.register_type(impl_->participant) != ReturnCode_t::RETCODE_OK)
+        return Error(ErrorCode::kInternal, "topic ", topic, ": registering a size-only type ", type_name, " failed");
+    }
+  } else if (impl_->participant->find_type(type_name).empty()) {
     auto* pubsub = new types::DynamicPubSubType(type);
     // Otherwise the reader announces a TypeObject of its own and never matches (FASTDDS-NOTES.md).
     pubsub->auto_fill_type_object(false);
@@ -729,11 +774,15 @@ Expected<std::unique_ptr<TopicReader>> Spy::read(const std::string& topic, const
       return Error(ErrorCode::kInternal, "topic ", topic, ": registering the dynamic type ", type_name, " failed");
   }
   dds::TypeSupport registered = impl_->participant->find_type(type_name);
-  r->pubsub = dynamic_cast<types::DynamicPubSubType*>(registered.get());
-  if (r->pubsub == nullptr)
-    return Error(ErrorCode::kInternal, "topic ", topic, ": type ", type_name, " is registered but not dynamic");
-  r->data = types::DynamicData_ptr(types::DynamicDataFactory::get_instance()->create_data(type));
-  if (!r->data) return Error(ErrorCode::kInternal, "topic ", topic, ": cannot create data of type ", type_name);
+  if (options.decode) {
+    r->pubsub = dynamic_cast<types::DynamicPubSubType*>(registered.get());
+    if (r->pubsub == nullptr)
+      return Error(ErrorCode::kInternal, "topic ", topic, ": type ", type_name,
+                   " is already registered by this spy for sizes only");
+  } else if (dynamic_cast<RawSizeType*>(registered.get()) == nullptr) {
+    return Error(ErrorCode::kInternal, "topic ", topic, ": type ", type_name,
+                 " is already registered by this spy for decoding");
+  }
 
   r->dds_topic = impl_->participant->create_topic(topic, type_name, dds::TOPIC_QOS_DEFAULT);
   if (r->dds_topic == nullptr)

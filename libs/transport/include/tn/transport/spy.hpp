@@ -17,6 +17,13 @@
 // that, so tn_msgs types decode completely; a foreign type decodes completely when its members
 // are primitives, strings, and arrays/sequences of those (or threadneedle's own types).
 //
+// Hazard (Fast DDS 2.9, seen here): a remote writer whose complete TypeObject has a sequence or
+// array of a struct this process does not know makes Fast DDS's discovery thread crash
+// (TypeObjectFactory::build_dynamic_type on a null identifier) — in any tn process, not only the
+// spy. tn_msgs types are known to every tn process; foreign types must not do that.
+// Fast DDS 2.9 also deserializes big sequences into DynamicData slowly (a 300 KB cloud takes
+// longer than its period): `echo` of tn/lidar/points or tn/map shows only some of the samples.
+//
 // Across hosts: if $ROS_DISCOVERY_SERVER is set (e.g. "192.168.1.10:11811", a `fastdds
 // discovery` server), the spy joins as a SUPER_CLIENT of those servers, so it sees every topic,
 // not only the ones it reads.
@@ -87,7 +94,9 @@ struct Sample {
 };
 
 struct ReadOptions {
-  bool decode = true;  ///< Render each sample as YAML (hz only needs sizes and times).
+  /// Render each sample as YAML. Off (hz): samples are not deserialized at all — only their
+  /// serialized size and arrival time are taken — so any writer's type will do, TypeObject or not.
+  bool decode = true;
   int max_items = 64;  ///< Longest array/sequence printed in full; longer ones are cut. [1, 1e6].
   /// Ask transient-local writers for their history (the latest state). Off for rates: the
   /// history arrives in a burst at the start.
