@@ -207,6 +207,10 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     }
     optim::OptimOptions oo = base;
     oo.default_pieces_per_corridor = k;
+    // The same iteration budget per corridor as an MR-search SE(3) block of three corridors gets:
+    // the whole route is one larger problem, and L-BFGS needs more iterations for it.
+    oo.max_iterations = std::max(base.max_iterations,
+                                 static_cast<int>(std::ceil(base.max_iterations * static_cast<double>(nlegs) / 3.0)));
     optim::OptimResult res;
     {
       StageTimer t(ctx.result.timing_s, "se3");

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <thread>
 
 #include "line_seed.hpp"
@@ -129,7 +132,10 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
     o.max_leg_m = max_leg;
     Context leg_ctx{ctx.maps, ctx.vehicle, o, ctx.result};
     leg_ctx.body_clearance = ctx.body_clearance;
-    legs = shortcut(leg_ctx, path);
+    {
+      StageTimer ts(ctx.result.timing_s, "shortcut");
+      legs = shortcut(leg_ctx, path);
+    }
     // C-space of the sphere: every obstacle point is a ball of radius r + margin.
     corridor::CorridorOptions co = ctx.opts.corridor;
     co.point_margin_m = ctx.vehicle.radius_m + ctx.point_margin;
@@ -229,7 +235,7 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   const double range = ctx.opts.line_seed_range_m > 0 ? ctx.opts.line_seed_range_m : 2 * r;
   std::vector<LineSeed> seeds;
   {
-    StageTimer t(ctx.result.timing_s, "corridor");
+    StageTimer t(ctx.result.timing_s, "line_seed");
     if (!blocked_seed) seeds = internal::line_seeds(q, ctx.maps.hrm_raw, range, ctx.opts.min_line_seed_m);
     if (blocked_seed) {
       // The last retry when the paper's seeds failed, or found no narrow place (e.g. the path
@@ -468,6 +474,56 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   return block;
 }
 
+/// A few worker threads running queued tasks; the owner pushes tasks while doing other work, then
+/// helps drain the queue in finish(). Threads inherit the creating thread's scheduling policy.
+class TaskPool {
+ public:
+  explicit TaskPool(int extra_threads) {
+    for (int i = 0; i < extra_threads; ++i) threads_.emplace_back([this] { run(false); });
+  }
+  ~TaskPool() { finish(); }
+  TaskPool(const TaskPool&) = delete;
+  TaskPool& operator=(const TaskPool&) = delete;
+  void push(std::function<void()> f) {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      q_.push_back(std::move(f));
+    }
+    cv_.notify_one();
+  }
+  /// Runs what is left on the calling thread too, and waits until every task has finished.
+  void finish() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      closed_ = true;
+    }
+    cv_.notify_all();
+    run(true);
+    for (auto& t : threads_) t.join();
+    threads_.clear();
+  }
+
+ private:
+  void run(bool caller) {
+    while (true) {
+      std::function<void()> f;
+      {
+        std::unique_lock<std::mutex> lock(m_);
+        if (!caller) cv_.wait(lock, [&] { return !q_.empty() || closed_; });
+        if (q_.empty()) return;
+        f = std::move(q_.front());
+        q_.pop_front();
+      }
+      f();
+    }
+  }
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> q_;
+  bool closed_ = false;
+  std::vector<std::thread> threads_;
+};
+
 /// solve_se3 with the paper's line seeds, then other seed lengths (they move P1 and P3), then a
 /// seed through the waypoints where the sphere does not fit.
 Expected<Se3Block> solve_se3_with_retries(Context& ctx, const std::vector<Vector3d>& qd, double run_before,
@@ -543,7 +599,8 @@ void append_samples(const traj::Trajectory& g, double t0, double t1, double step
 PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, const traj::State& goal) {
   Stopwatch total;
   PlanResult result;
-  for (const char* k : {"lqmt", "search", "corridor", "se3", "r3", "verify"}) result.timing_s[k] = 0.0;
+  for (const char* k : {"lqmt", "search", "line_seed", "corridor", "shortcut", "se3", "r3", "verify"})
+    result.timing_s[k] = 0.0;
   Context ctx{maps, vehicle_, options_, result};
   // Corridor planes are pushed back from every obstacle point by the verifier's margin plus the
   // corridor margin (SE(3): the ellipsoid must stay inside), and by r more for R3 (the sphere).
@@ -597,6 +654,22 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     PlanResult scratch;  // the task's own timing and diagnostics (merged afterwards)
   };
   std::vector<Work> work(segments.size());
+  // 3. (overlapping 2) The SE(3) sub-problems of HRS-won segments are independent of each other:
+  // they are solved by worker threads while the next segments are searched, then by the calling
+  // thread too (at most PlannerOptions::se3_threads threads in all). Each result depends only on
+  // its own segment, so the plan does not depend on the thread count or timing.
+  auto solve_block = [&](Work& w) {
+    for (const char* key : {"line_seed", "corridor", "se3", "verify"}) w.scratch.timing_s[key] = 0.0;
+    Context wctx{maps, vehicle_, options_, w.scratch};
+    wctx.point_margin = ctx.point_margin;
+    wctx.body_clearance = ctx.body_clearance;
+    wctx.end_clearance = ctx.end_clearance;
+    w.block = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
+  };
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int nthreads = options_.se3_threads > 0 ? options_.se3_threads : hw;
+  Stopwatch se3_wall;
+  internal::TaskPool pool(nthreads - 1);
   for (std::size_t si = 0; si < segments.size(); ++si) {
     const Segment& seg = segments[si];
     Work& w = work[si];
@@ -639,41 +712,16 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       w.run_before = si == 0 && seg.from_start ? 0.0 : internal::path_length(global, from, seg.t_begin);
       const double to = si + 1 < segments.size() ? segments[si + 1].t_begin : global.duration();
       w.run_after = seg.to_goal ? 0.0 : internal::path_length(global, seg.t_end, to);
+      pool.push([&, si] { solve_block(work[si]); });
     }
   }
 
-  // 3. SE(3) sub-problems of the HRS-won segments: independent of each other, solved in parallel
-  // (at most PlannerOptions::se3_threads, the calling thread included; threads inherit its
-  // scheduling policy). Deterministic: each result depends only on its own segment.
-  std::vector<std::size_t> tasks;
-  for (std::size_t si = 0; si < work.size(); ++si)
-    if (work[si].dec.winner == search::Winner::kHRS) tasks.push_back(si);
-  {
-    Stopwatch wall;
-    std::atomic<std::size_t> next{0};
-    auto worker = [&] {
-      for (std::size_t k; (k = next.fetch_add(1)) < tasks.size();) {
-        Work& w = work[tasks[k]];
-        for (const char* key : {"corridor", "se3", "verify"}) w.scratch.timing_s[key] = 0.0;
-        Context wctx{maps, vehicle_, options_, w.scratch};
-        wctx.point_margin = ctx.point_margin;
-        wctx.body_clearance = ctx.body_clearance;
-        wctx.end_clearance = ctx.end_clearance;
-        w.block = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
-      }
-    };
-    const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    const int nthreads =
-        std::min<int>(static_cast<int>(tasks.size()), options_.se3_threads > 0 ? options_.se3_threads : hw);
-    std::vector<std::thread> pool;
-    for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker);
-    worker();
-    for (auto& th : pool) th.join();
-    result.se3_wall_s = wall.elapsed_s();
-    for (std::size_t si : tasks) {
-      for (const auto& [key, v] : work[si].scratch.timing_s) result.timing_s[key] += v;
-      if (!work[si].block && !work[si].scratch.rejected.empty()) result.rejected = work[si].scratch.rejected;
-    }
+  pool.finish();
+  result.se3_wall_s = se3_wall.elapsed_s();
+  for (Work& w : work) {
+    if (w.dec.winner != search::Winner::kHRS) continue;
+    for (const auto& [key, v] : w.scratch.timing_s) result.timing_s[key] += v;
+    if (!w.block && !w.scratch.rejected.empty()) result.rejected = w.scratch.rejected;
   }
 
   // Collect the R3 polylines between the blocks (in flight order); a failed SE(3) sub-problem
@@ -718,17 +766,41 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   append_samples(global, t_cursor, global.duration(), sample_step, chunks.back());
   chunks.back().push_back(goal.p);
 
-  // 4. R3 sub-problems between the SE(3) blocks, with the blocks' end states as boundaries.
+  // 4. R3 sub-problems between the SE(3) blocks, with the blocks' end states as boundaries:
+  // independent of each other too, solved in parallel like the blocks.
+  struct Chunk {
+    traj::State head, tail;
+    Expected<traj::Trajectory> traj = Status(ErrorCode::kInternal, "not solved");
+    PlanResult scratch;
+  };
+  std::vector<Chunk> r3(chunks.size());
+  {
+    internal::TaskPool r3_pool(std::min<int>(nthreads, static_cast<int>(chunks.size())) - 1);
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      r3[c].head = c == 0 ? start : blocks[c - 1].tail;
+      r3[c].tail = c == blocks.size() ? goal : blocks[c].head;
+      log::debug("R3 chunk ", c, ": head v (", r3[c].head.v.transpose(), ") a (", r3[c].head.a.transpose(), ") j (",
+                 r3[c].head.j.transpose(), "), tail v (", r3[c].tail.v.transpose(), ") a (", r3[c].tail.a.transpose(),
+                 ") j (", r3[c].tail.j.transpose(), "), ", chunks[c].size(), " path points");
+      r3_pool.push([&, c] {
+        Chunk& ch = r3[c];
+        Context cctx{maps, vehicle_, options_, ch.scratch};
+        cctx.point_margin = ctx.point_margin;
+        cctx.body_clearance = ctx.body_clearance;
+        cctx.end_clearance = ctx.end_clearance;
+        ch.traj = solve_r3(cctx, chunks[c], ch.head, ch.tail);
+      });
+    }
+    r3_pool.finish();
+  }
   traj::Trajectory out;
   for (std::size_t c = 0; c < chunks.size(); ++c) {
-    const traj::State head = c == 0 ? start : blocks[c - 1].tail;
-    const traj::State tail = c == blocks.size() ? goal : blocks[c].head;
-    log::debug("R3 chunk ", c, ": head v (", head.v.transpose(), ") a (", head.a.transpose(), ") j (",
-               head.j.transpose(), "), tail v (", tail.v.transpose(), ") a (", tail.a.transpose(), ") j (",
-               tail.j.transpose(), "), ", chunks[c].size(), " path points");
-    auto r3 = solve_r3(ctx, chunks[c], head, tail);
-    if (!r3) return fail(str("R3 sub-problem ", c, ": ", r3.status().message()));
-    out.append(*r3);
+    for (const auto& [key, v] : r3[c].scratch.timing_s) result.timing_s[key] += v;
+    if (!r3[c].traj) {
+      if (!r3[c].scratch.rejected.empty()) result.rejected = r3[c].scratch.rejected;
+      return fail(str("R3 sub-problem ", c, ": ", r3[c].traj.status().message()));
+    }
+    out.append(*r3[c].traj);
     if (c < blocks.size()) {
       out.append(blocks[c].traj);
       result.se3_pieces += static_cast<int>(blocks[c].traj.size());
