@@ -92,17 +92,16 @@ tn::Expected<std::unique_ptr<spy::TopicReader>> open_reader(spy::Spy& s, const s
     if (r) return r;
     if (r.status().code() != tn::ErrorCode::kNotFound && r.status().code() != tn::ErrorCode::kFailed) return r;
     if (stop.requested() || remaining_s(c, start) <= 0) {
-      if (c.timeout_s > 0) {
-        // Name the whole wait, not the last step of it.
-        std::string msg = r.status().message();
-        const auto at = msg.find(" within ");
-        if (at != std::string::npos) {
-          const auto end = msg.find(" s", at + 8);
-          if (end != std::string::npos) msg.replace(at, end - at, tn::str(" within ", c.timeout_s));
-        }
-        return tn::Error(r.status().code(), msg);
-      }
-      return r;
+      // Name the whole wait, not the last step of it.
+      const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::string msg = r.status().message();
+      const auto at = msg.find(" within ");
+      const auto end = at == std::string::npos ? std::string::npos : msg.find(" s", at + 8);
+      if (end != std::string::npos)
+        msg.replace(at, end - at,
+                    c.timeout_s > 0 && !stop.requested() ? tn::str(" within ", c.timeout_s)
+                                                         : tn::str(" in ", static_cast<int>(waited * 10) / 10.0));
+      return tn::Error(r.status().code(), msg, stop.requested() ? " (interrupted)" : "");
     }
   }
 }
