@@ -33,6 +33,8 @@ class MissionSend : public ::testing::Test {
       for (auto& [name, c] : children_)
         std::fprintf(stderr, "---- %s stderr:\n%s\n---- stdout:\n%s\n", name.c_str(), c->err().c_str(),
                      c->out().c_str());
+    for (auto& [name, c] : children_) c->signal(SIGTERM);  // a SIGKILLed participant leaves /dev/shm files
+    for (auto& [name, c] : children_) c->wait(10);
     children_.clear();
     std::error_code ec;
     if (!HasFailure()) std::filesystem::remove_all(dir_, ec);

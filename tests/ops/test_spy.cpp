@@ -4,7 +4,8 @@
 //   - echo decodes tn_test::SpyProbe, a type `tn` is not compiled against (tests/ops/idl), from the
 //     TypeObject its writer announces;
 //   - hz measures a 50 Hz publisher within ±10 %, with jitter and bandwidth;
-//   - a topic nobody publishes ends echo and hz with exit 1 and one line naming it, after the timeout.
+//   - a topic nobody publishes ends echo and hz with exit 1 and one line naming it, after the timeout;
+//   - through a discovery server (fast-discovery-server on 127.0.0.1, $ROS_DISCOVERY_SERVER), list and hz work.
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
@@ -43,6 +44,12 @@ class Spy : public ::testing::Test {
       for (auto& [name, c] : children_)
         std::fprintf(stderr, "---- %s stderr:\n%s\n---- stdout:\n%s\n", name.c_str(), c->err().c_str(),
                      c->out().c_str());
+    // SIGTERM, newest first (the discovery server last), waiting for each: a SIGKILLed participant
+    // leaves /dev/shm/fastrtps_* behind.
+    for (auto it = children_.rbegin(); it != children_.rend(); ++it) {
+      it->second->signal(SIGTERM);
+      EXPECT_TRUE(it->second->wait(10).has_value()) << it->first << " did not exit within 10 s of SIGTERM";
+    }
     children_.clear();
     std::error_code ec;
     if (!HasFailure()) std::filesystem::remove_all(dir_, ec);
@@ -220,6 +227,37 @@ TEST_F(Spy, UnknownTopicFailsWithOneLineAfterTheTimeout) {
     EXPECT_NE(err[0].find("within 2 s"), std::string::npos) << err[0];
     EXPECT_TRUE(c->out().empty()) << c->out();
   }
+}
+
+TEST_F(Spy, SeesAPublisherThroughADiscoveryServer) {
+  // `fastdds discovery` is a wrapper; its server binary is signalled directly (FASTDDS-NOTES.md).
+  const std::string server = "/usr/bin/fast-discovery-server";
+  ASSERT_TRUE(std::filesystem::exists(server)) << server << " (package fastdds-tools)";
+  const int port = 20000 + static_cast<int>(::getpid() % 20000);
+  children_.emplace_back("server",
+                         std::make_unique<ChildProcess>(
+                             std::vector<std::string>{server, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)},
+                             (dir_ / "server.out").string(), (dir_ / "server.err").string()));
+  ASSERT_TRUE(children_.back().second->started());
+  // The production profile (SHM + UDPv4): the SHM-only one cannot reach a server.
+  profile_ = tt::testing::repo_path(tt::kDefaultProfileFile);
+  ::setenv("ROS_DISCOVERY_SERVER", ("127.0.0.1:" + std::to_string(port)).c_str(), 1);
+  probe("test/spy_ds", 20, "state");
+  ChildProcess* c = nullptr;
+  const int code = spy("list", {"list", "--wait-s", "4"}, 30, &c);
+  ChildProcess* hz = nullptr;
+  const int hz_code =
+      spy("hz", {"hz", "test/spy_ds", "--window-s", "1", "--windows", "2", "--timeout-s", "20"}, 30, &hz);
+  ::unsetenv("ROS_DISCOVERY_SERVER");
+  ASSERT_EQ(code, 0);
+  EXPECT_NE(c->out().find("test/spy_ds"), std::string::npos) << c->out();
+  EXPECT_NE(c->out().find("Server"), std::string::npos) << "the server is a participant: " << c->out();
+  ASSERT_EQ(hz_code, 0) << hz->err();
+  const auto lines = lines_of(hz->out());
+  ASSERT_FALSE(lines.empty());
+  EXPECT_NEAR(YAML::Load(lines.back())["hz"]["rate_hz"].as<double>(), 20.0, 2.0) << lines.back();
+  // Known: in discovery-server mode Fast DDS 2.9 leaves two SHM port files of the domain
+  // (fastrtps_port<7410 + 250 d>, <…+2>) behind even though every process exits cleanly.
 }
 
 TEST_F(Spy, BadInputExitsTwoWithOneLine) {
