@@ -30,6 +30,7 @@ optim_se3:
   # A feasible result after 100 iterations is accepted (it is verified like any other); more
   # iterations shorten a block by a few per cent at 3-4x the time.
   lbfgs: {max_iterations: 100}
+  samples_per_piece: 8   # penalty samples per piece (the acceptance check samples 64 per piece)
   # Cost scale: the time weight must dominate snap energy for a tilted pass (else the optimum is a
   # slow wind-up loop before each gap) and the penalties must dominate time (else it cuts corners).
   weights: {time: 16384, corridor: 1.28e7, velocity: 1.28e6, acceleration: 1.28e6, jerk: 1.28e5, thrust: 1.28e6, body_rate: 1.28e6,

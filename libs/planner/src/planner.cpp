@@ -140,10 +140,18 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
     corridor::CorridorOptions co = ctx.opts.corridor;
     co.point_margin_m = ctx.vehicle.radius_m + ctx.point_margin;
     prob.corridors.clear();
-    for (std::size_t i = 0; i + 1 < legs.size(); ++i) {
+    // A plane tangent to the seed's ellipsoid and pushed back by the margin can be oblique to the
+    // seed and cut off an end of it even where that end clears every point: such a leg is split at
+    // its midpoint (still sphere-clear) and both halves get their own corridors.
+    for (std::size_t i = 0; i + 1 < legs.size();) {
       auto c = corridor::line_corridor(legs[i], legs[i + 1], ctx.maps.points, co);
       if (!c) return c.status().with_context("R3 corridor");
+      if (!c->seed_inside && (legs[i + 1] - legs[i]).norm() > 0.3 && legs.size() < 4 * path.size() + 8) {
+        legs.insert(legs.begin() + static_cast<std::ptrdiff_t>(i) + 1, 0.5 * (legs[i] + legs[i + 1]));
+        continue;
+      }
       prob.corridors.push_back(to_h(c->poly));
+      ++i;
     }
     return Status::Ok();
   };
@@ -728,6 +736,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   // wakes its segment's suspended LRS for a detour.
   std::vector<std::vector<Vector3d>> chunks(1, std::vector<Vector3d>{start.p});
   std::vector<Se3Block> blocks;
+  std::vector<Work*> block_work;  // the segment each block came from
   const double sample_step = 0.5;
   double t_cursor = 0.0;
   for (std::size_t si = 0; si < segments.size(); ++si) {
@@ -743,7 +752,8 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       const auto& q = w.qd;
       chunks.back().insert(chunks.back().end(), q.begin(), q.begin() + w.block->q_begin + 1);
       chunks.emplace_back(q.begin() + w.block->q_end, q.end());
-      blocks.push_back(std::move(*w.block));
+      blocks.push_back(*w.block);
+      block_work.push_back(&w);
     } else {
       w.rep.decision = "SE3->R3";
       w.rep.note = w.block.status().message();
@@ -774,11 +784,12 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     PlanResult scratch;
   };
   std::vector<Chunk> r3(chunks.size());
-  {
-    internal::TaskPool r3_pool(std::min<int>(nthreads, static_cast<int>(chunks.size())) - 1);
-    for (std::size_t c = 0; c < chunks.size(); ++c) {
+  auto solve_chunks = [&](const std::vector<std::size_t>& which) {
+    internal::TaskPool r3_pool(std::min<int>(nthreads, static_cast<int>(which.size())) - 1);
+    for (const std::size_t c : which) {
       r3[c].head = c == 0 ? start : blocks[c - 1].tail;
       r3[c].tail = c == blocks.size() ? goal : blocks[c].head;
+      r3[c].scratch = PlanResult();
       log::debug("R3 chunk ", c, ": head v (", r3[c].head.v.transpose(), ") a (", r3[c].head.a.transpose(), ") j (",
                  r3[c].head.j.transpose(), "), tail v (", r3[c].tail.v.transpose(), ") a (", r3[c].tail.a.transpose(),
                  ") j (", r3[c].tail.j.transpose(), "), ", chunks[c].size(), " path points");
@@ -792,10 +803,64 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       });
     }
     r3_pool.finish();
+    for (const std::size_t c : which)
+      for (const auto& [key, v] : r3[c].scratch.timing_s) result.timing_s[key] += v;
+  };
+  {
+    std::vector<std::size_t> all(chunks.size());
+    for (std::size_t c = 0; c < all.size(); ++c) all[c] = c;
+    solve_chunks(all);
+  }
+  // An R3 chunk that cannot join a block's fast end state: solve the neighbouring blocks again with
+  // stiff, slower end states (v along the path at half the reference speed, a = j = 0, weighted
+  // ×1000), then the chunks next to them.
+  {
+    std::vector<std::size_t> redo;
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      if (r3[c].traj) continue;
+      if (c > 0) redo.push_back(c - 1);
+      if (c < blocks.size()) redo.push_back(c);
+    }
+    std::sort(redo.begin(), redo.end());
+    redo.erase(std::unique(redo.begin(), redo.end()), redo.end());
+    if (!redo.empty()) {
+      PlannerOptions stiff = options_;
+      stiff.optim_se3.weight_free_end *= 1000.0;
+      stiff.optim_se3.weight_free_end_acc *= 1000.0;
+      stiff.optim_se3.weight_free_end_jerk *= 1000.0;
+      stiff.run_up_accel_mps2 *= 0.25;  // half the end-speed reference
+      std::vector<Expected<Se3Block>> again(redo.size(), Status(ErrorCode::kInternal, "not solved"));
+      {
+        internal::TaskPool p(std::min<int>(nthreads, static_cast<int>(redo.size())) - 1);
+        for (std::size_t k = 0; k < redo.size(); ++k) {
+          p.push([&, k] {
+            Work& w = *block_work[redo[k]];
+            Context wctx{maps, vehicle_, stiff, w.scratch};
+            wctx.point_margin = ctx.point_margin;
+            wctx.body_clearance = ctx.body_clearance;
+            wctx.end_clearance = ctx.end_clearance;
+            again[k] = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
+          });
+        }
+        p.finish();
+      }
+      std::vector<std::size_t> chunks_again;
+      for (std::size_t k = 0; k < redo.size(); ++k) {
+        const std::size_t b = redo[k];
+        // Only a block with the same ends on the path (the chunks' polylines end there).
+        if (!again[k] || again[k]->q_begin != blocks[b].q_begin || again[k]->q_end != blocks[b].q_end) continue;
+        log::debug("SE(3) block ", b, " solved again with stiff end states for its R3 neighbours");
+        blocks[b] = std::move(*again[k]);
+        chunks_again.push_back(b);
+        chunks_again.push_back(b + 1);
+      }
+      std::sort(chunks_again.begin(), chunks_again.end());
+      chunks_again.erase(std::unique(chunks_again.begin(), chunks_again.end()), chunks_again.end());
+      if (!chunks_again.empty()) solve_chunks(chunks_again);
+    }
   }
   traj::Trajectory out;
   for (std::size_t c = 0; c < chunks.size(); ++c) {
-    for (const auto& [key, v] : r3[c].scratch.timing_s) result.timing_s[key] += v;
     if (!r3[c].traj) {
       if (!r3[c].scratch.rejected.empty()) result.rejected = r3[c].scratch.rejected;
       return fail(str("R3 sub-problem ", c, ": ", r3[c].traj.status().message()));
