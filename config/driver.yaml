@@ -1,6 +1,10 @@
 # tn-driver: the sensor/actuator shim. Every key is optional (defaults in
 # libs/sim/include/tn/sim/driver_core.hpp and the tn::sim option structs); unknown keys are rejected.
-backend: sim                 # sim | replay (replay: not implemented yet)
+backend: sim                 # sim | replay (plays replay.file: a recording made with `record`)
+record: ""                   # sim: also write every published sensor sample to this file ("" = off); --record
+replay:
+  file: ""                   # replay: the recording
+  start_delay: 1.0           # [s] wall, before the first sample (subscribers discover the driver)
 world: ""                    # STL of the world mesh ("" = empty world); --world overrides
 start:
   position: [0.0, 0.0, 1.0]  # [m] world ENU; --start x,y,z overrides

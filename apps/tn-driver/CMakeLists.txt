@@ -2,7 +2,7 @@
 if(NOT TARGET tn::sim OR NOT TARGET tn::transport OR NOT TARGET tn::map)
   return()  # a library left out with TN_EXCLUDE
 endif()
-tn_add_executable(tn-driver SOURCES main.cpp ${PROJECT_SOURCE_DIR}/apps/tn/args.cpp
+tn_add_executable(tn-driver SOURCES main.cpp recording.cpp ${PROJECT_SOURCE_DIR}/apps/tn/args.cpp
                   DEPS tn::sim tn::transport tn::map)
 target_include_directories(tn-driver PRIVATE ${PROJECT_SOURCE_DIR}/apps/tn)
 if(TARGET PkgConfig::SYSTEMD)  # sd_notify READY / WATCHDOG / STOPPING

@@ -1,6 +1,7 @@
-// tn-driver: the sensor/actuator shim of the stack. Backend `sim` (the only one so far; `replay` is
-// planned): runs tn::sim::DriverCore — the quadrotor, its LiDAR, IMU and odometry in the world mesh —
-// on the sim clock, paced against the steady clock at `rate_factor` (1 real time, 0.5 half speed).
+// tn-driver: the sensor/actuator shim of the stack. Backend `replay` plays a recording (`record:` /
+// --record of the sim backend, format in recording.hpp) paced at rate_factor. Backend `sim`: runs tn::sim::DriverCore —
+// the quadrotor, its LiDAR, IMU and odometry in the world mesh — on the sim clock, paced against the steady clock at
+// `rate_factor` (1 real time, 0.5 half speed).
 //
 //   tn-driver --config config/driver.yaml [--world FILE.stl] [--vehicle config/vehicle.yaml]
 //             [--profile FILE.xml] [--domain N] [--start x,y,z] [--rate-factor F] [--log-level L]
@@ -32,6 +33,7 @@
 #endif
 
 #include "args.hpp"
+#include "recording.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/log.hpp"
@@ -75,7 +77,8 @@ void usage(FILE* out) {
                "  --rate-factor F       sim seconds per wall second, (0, 10] (overrides rate_factor)\n"
                "  --profile FILE.xml    DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
                "  --domain N            DDS domain (default $TN_DDS_DOMAIN or 0)\n"
-               "  --log-level L         debug|info|warn|error (info)\n");
+               "  --log-level L         debug|info|warn|error (info)\n"
+               "  --record FILE         also write every published sensor sample to FILE (see recording.hpp)\n");
 }
 
 std::string resolve_path(const std::string& p) {
@@ -115,10 +118,16 @@ class Publishers final : public tn::sim::DriverSink {
   std::optional<tt::Publisher<tn_msgs::SimClock>> clock;
   std::uint64_t contacts = 0;
   std::uint64_t publish_errors = 0;
+  tn::driver::RecordWriter* recorder = nullptr;  ///< Set: every published sensor sample is also written.
 
   void on_imu(const tn::sim::ImuSample& s) override {
     tt::fill_imu(s.stamp, s.angular_velocity, s.linear_acceleration, nullptr, imu_msg_);
     check(imu->publish(imu_msg_));
+    if (recorder) {
+      const double d[6] = {s.angular_velocity.x(),    s.angular_velocity.y(),    s.angular_velocity.z(),
+                           s.linear_acceleration.x(), s.linear_acceleration.y(), s.linear_acceleration.z()};
+      recorder->write(tn::driver::RecTopic::kImu, s.stamp, d, 6);
+    }
   }
   void on_odometry(const tn::sim::OdometrySample& s) override {
     tt::OdometryFields f;
@@ -131,12 +140,16 @@ class Publishers final : public tn::sim::DriverSink {
     f.twist_variance = s.twist_variance;
     tt::fill_odometry(f, "world", "body", odom_msg_);
     check(odom->publish(odom_msg_));
+    record_odometry(tn::driver::RecTopic::kOdometry, f);
   }
   void on_lidar(const tn::sim::LidarScan& scan) override {
     static_assert(sizeof(tn::sim::LidarPoint) == 4 * sizeof(float), "LidarPoint must be 4 packed floats");
     tt::fill_point_cloud(scan.stamp, "lidar", reinterpret_cast<const float*>(scan.points.data()),
                          static_cast<std::uint32_t>(scan.points.size()), 4, cloud_msg_);
     check(lidar->publish(cloud_msg_));
+    if (recorder)
+      recorder->write_lidar(scan.stamp, reinterpret_cast<const float*>(scan.points.data()),
+                            static_cast<std::uint32_t>(scan.points.size()), 4);
   }
   void on_ground_truth(tn::TimeNs t, const tn::sim::QuadState& s) override { publish_truth(t, s, false); }
   void on_contact(const tn::sim::ContactEvent& e) override {
@@ -150,6 +163,7 @@ class Publishers final : public tn::sim::DriverSink {
   void publish_clock(tn::TimeNs t, double rate) {
     tt::fill_clock(t, rate, clock_msg_);
     check(clock->publish(clock_msg_));
+    if (recorder) recorder->write(tn::driver::RecTopic::kClock, t, &rate, 1);
   }
   /// Ground truth (and, while paused, the same state on tn/odometry).
   void publish_truth(tn::TimeNs t, const tn::sim::QuadState& s, bool also_odometry) {
@@ -161,7 +175,23 @@ class Publishers final : public tn::sim::DriverSink {
     f.angular_velocity = s.w;
     tt::fill_odometry(f, "world", "body", truth_msg_);
     check(truth->publish(truth_msg_));
-    if (also_odometry) check(odom->publish(truth_msg_));
+    record_odometry(tn::driver::RecTopic::kGroundTruth, f);
+    if (also_odometry) {
+      check(odom->publish(truth_msg_));
+      record_odometry(tn::driver::RecTopic::kOdometry, f);
+    }
+  }
+  void record_odometry(tn::driver::RecTopic topic, const tt::OdometryFields& f) {
+    if (!recorder) return;
+    double d[25] = {f.position.x(),        f.position.y(),        f.position.z(),         f.orientation.w(),
+                    f.orientation.x(),     f.orientation.y(),     f.orientation.z(),      f.linear_velocity.x(),
+                    f.linear_velocity.y(), f.linear_velocity.z(), f.angular_velocity.x(), f.angular_velocity.y(),
+                    f.angular_velocity.z()};
+    for (int i = 0; i < 6; ++i) {
+      d[13 + i] = f.pose_variance[i];
+      d[19 + i] = f.twist_variance[i];
+    }
+    recorder->write(topic, f.stamp_ns, d, 25);
   }
 
   double rate_factor = 1.0;
@@ -177,12 +207,129 @@ class Publishers final : public tn::sim::DriverSink {
   tn_msgs::SimClock clock_msg_;
 };
 
+tt::OdometryFields odometry_of(const tn::driver::Record& r) {
+  const auto& d = r.f64;
+  tt::OdometryFields f;
+  f.stamp_ns = r.stamp;
+  f.position = {d[0], d[1], d[2]};
+  f.orientation = Eigen::Quaterniond(d[3], d[4], d[5], d[6]);
+  f.linear_velocity = {d[7], d[8], d[9]};
+  f.angular_velocity = {d[10], d[11], d[12]};
+  for (int i = 0; i < 6; ++i) {
+    f.pose_variance[i] = d[13 + i];
+    f.twist_variance[i] = d[19 + i];
+  }
+  return f;
+}
+
+/// Backend replay: publishes a recording's samples in order, paced by their stamps at
+/// rate_factor (tn/clock re-stamped with the replay's rate), then exits 0.
+int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
+  auto recs = tn::driver::read_recording(resolve_path(opt.replay_file));
+  if (!recs) return fail(2, recs.status());
+  if (recs->empty()) return fail(2, tn::InvalidArgument(opt.replay_file, ": the recording holds no samples"));
+  auto stop = tt::ShutdownFlag::install();
+  if (!stop) return fail(1, stop.status());
+  tt::ParticipantOptions popt;
+  popt.profile_file = args.get("profile");
+  auto domain = args.integer("domain", -1);
+  if (!domain) return fail(2, domain.status());
+  popt.domain_id = *domain;
+  popt.name = kNode;
+  auto dp = tt::Participant::create(popt);
+  if (!dp) return fail(2, dp.status());
+  auto imu = tt::Publisher<tn_msgs::Imu>::create(*dp, tt::topics::kImu);
+  auto odom = tt::Publisher<tn_msgs::Odometry>::create(*dp, tt::topics::kOdometry);
+  auto truth = tt::Publisher<tn_msgs::Odometry>::create(*dp, tt::topics::kGroundTruth);
+  auto lidar = tt::Publisher<tn_msgs::PointCloud>::create(*dp, tt::topics::kLidarPoints);
+  auto clock = tt::Publisher<tn_msgs::SimClock>::create(*dp, tt::topics::kClock);
+  auto hb_pub = tt::Publisher<tn_msgs::Heartbeat>::create(*dp, tt::topics::kHeartbeat);
+  for (const tn::Status* s :
+       {&imu.status(), &odom.status(), &truth.status(), &lidar.status(), &clock.status(), &hb_pub.status()})
+    if (!s->ok()) return fail(1, *s);
+  std::size_t counts[6] = {};
+  for (const auto& r : *recs) ++counts[static_cast<int>(r.topic)];
+  tn::log::info("backend replay: '", opt.replay_file, "': ", recs->size(), " samples (clock ", counts[1], ", imu ",
+                counts[2], ", odometry ", counts[3], ", ground truth ", counts[4], ", lidar ", counts[5],
+                "), rate_factor ", opt.rate_factor, ", first sample after ", opt.replay_start_delay_s, " s");
+  notify("READY=1");
+  tn_msgs::Heartbeat hb;
+  std::uint64_t hb_seq = 0, published = 0, errors = 0;
+  auto heartbeat = [&](tn_msgs::NodeState state, tn::TimeNs t) {
+    tt::fill_heartbeat(t, kNode, state, hb_seq++, tn::str("replay ", published, "/", recs->size()), hb);
+    (void)hb_pub->publish(hb);
+    notify("WATCHDOG=1");
+  };
+  const auto dur = [](double s) {
+    return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s));
+  };
+  SteadyTime next_hb = std::chrono::steady_clock::now();
+  const SteadyTime wall_start = std::chrono::steady_clock::now() + dur(opt.replay_start_delay_s);
+  while (!(*stop)->requested() && std::chrono::steady_clock::now() < wall_start) {
+    if (std::chrono::steady_clock::now() >= next_hb) {
+      heartbeat(tn_msgs::NODE_STATE_STARTING, recs->front().stamp);
+      next_hb += dur(opt.heartbeat_period_s);
+    }
+    (*stop)->wait_for(0.01);
+  }
+  const tn::TimeNs t0 = recs->front().stamp;
+  tn_msgs::Imu imu_msg;
+  tn_msgs::Odometry odom_msg;
+  tn_msgs::PointCloud cloud_msg;
+  tn_msgs::SimClock clock_msg;
+  for (const auto& r : *recs) {
+    if ((*stop)->requested()) break;
+    std::this_thread::sleep_until(wall_start +
+                                  dur(tn::ns_to_s(std::max<tn::TimeNs>(0, r.stamp - t0)) / opt.rate_factor));
+    tn::Status s;
+    switch (r.topic) {
+      case tn::driver::RecTopic::kClock:
+        tt::fill_clock(r.stamp, r.f64[0] > 0 ? opt.rate_factor : 0.0, clock_msg);
+        s = clock->publish(clock_msg);
+        break;
+      case tn::driver::RecTopic::kImu:
+        tt::fill_imu(r.stamp, {r.f64[0], r.f64[1], r.f64[2]}, {r.f64[3], r.f64[4], r.f64[5]}, nullptr, imu_msg);
+        s = imu->publish(imu_msg);
+        break;
+      case tn::driver::RecTopic::kOdometry:
+      case tn::driver::RecTopic::kGroundTruth:
+        tt::fill_odometry(odometry_of(r), "world", "body", odom_msg);
+        s = r.topic == tn::driver::RecTopic::kOdometry ? odom->publish(odom_msg) : truth->publish(odom_msg);
+        break;
+      case tn::driver::RecTopic::kLidar:
+        tt::fill_point_cloud(r.stamp, "lidar", r.f32.data(), r.point_count, r.point_stride, cloud_msg);
+        s = lidar->publish(cloud_msg);
+        break;
+    }
+    if (s.ok()) {
+      ++published;
+    } else if (errors++ % 1000 == 0) {
+      tn::log::warn(s.message());
+    }
+    if (std::chrono::steady_clock::now() >= next_hb) {
+      heartbeat(tn_msgs::NODE_STATE_RUNNING, r.stamp);
+      next_hb = std::max(next_hb + dur(opt.heartbeat_period_s), std::chrono::steady_clock::now());
+    }
+  }
+  notify("STOPPING=1");
+  heartbeat(tn_msgs::NODE_STATE_STOPPING, recs->back().stamp);
+  (void)hb_pub->wait_for_acknowledgments(0.5);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let best-effort readers drain
+  tn::log::info("replay ", (*stop)->requested() ? "stopped" : "finished", ": ", published, " of ", recs->size(),
+                " samples published (", errors, " publish errors)");
+  std::printf("REPLAY {\"samples\": %zu, \"published\": %llu, \"lidar\": %zu, \"odometry\": %zu}\n", recs->size(),
+              static_cast<unsigned long long>(published), counts[5], counts[3]);
+  std::fflush(stdout);
+  return errors == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   tn::log::set_name(kNode);
   auto args = tn::cli::Args::parse(
-      argc, argv, {"config", "world", "vehicle", "profile", "domain", "start", "rate-factor", "log-level"}, {"help"});
+      argc, argv, {"config", "world", "vehicle", "profile", "domain", "start", "rate-factor", "log-level", "record"},
+      {"help"});
   if (!args) return fail(2, args.status());
   if (args->has("help")) {
     usage(stdout);
@@ -220,6 +367,8 @@ int main(int argc, char** argv) {
     if (!(*r > 0 && *r <= 10)) return fail(2, tn::InvalidArgument("--rate-factor = ", *r, " is outside (0, 10]"));
     opt.rate_factor = *r;
   }
+  if (args->has("record")) opt.record_file = args->get("record");
+  if (opt.backend == "replay") return run_replay(opt, *args);
   tn::map::TriangleMesh world;
   if (!opt.world_file.empty()) {
     auto mesh = tn::map::load_stl(resolve_path(opt.world_file));
@@ -247,6 +396,14 @@ int main(int argc, char** argv) {
 
   Publishers pubs;
   pubs.rate_factor = opt.rate_factor;
+  std::optional<tn::driver::RecordWriter> recorder;
+  if (!opt.record_file.empty()) {
+    auto w = tn::driver::RecordWriter::open(opt.record_file);
+    if (!w) return fail(2, w.status());
+    recorder.emplace(std::move(*w));
+    pubs.recorder = &*recorder;
+    tn::log::info("recording the sensor topics to '", opt.record_file, "'");
+  }
   {
     auto imu = tt::Publisher<tn_msgs::Imu>::create(*dp, tt::topics::kImu);
     auto odom = tt::Publisher<tn_msgs::Odometry>::create(*dp, tt::topics::kOdometry);
@@ -375,6 +532,14 @@ int main(int argc, char** argv) {
   notify("STOPPING=1");
   heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
+  if (recorder) {
+    pubs.recorder = nullptr;
+    const std::uint64_t n = recorder->records();
+    if (auto s = recorder->close(); !s.ok())
+      tn::log::error(s.message());
+    else
+      tn::log::info("recorded ", n, " samples to '", opt.record_file, "'");
+  }
   // --- summary
   const double sim_s = tn::ns_to_s(core->now() - t_begin);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_begin).count();

@@ -44,6 +44,7 @@ class ChildProcess {
   ChildProcess& operator=(const ChildProcess&) = delete;
 
   bool started() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
   /// Still running (not reaped)?
   bool running() { return !wait(0).has_value(); }
   /// Exit code (128 + signal if killed), or nothing if still running after `timeout_s`.

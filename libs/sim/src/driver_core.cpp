@@ -13,8 +13,11 @@ Status CommandFailsafeOptions::load(const ConfigNode& node) {
 
 Status DriverOptions::load(const ConfigNode& root) {
   TN_RETURN_IF_ERROR(root.get("backend", backend, {"sim", "replay"}));
-  if (backend != "sim")
-    return InvalidArgument(root.where("backend"), ": backend '", backend, "' is not implemented yet (use 'sim')");
+  TN_RETURN_IF_ERROR(root.get("record", record_file));
+  TN_RETURN_IF_ERROR(root.get("replay.file", replay_file));
+  TN_RETURN_IF_ERROR(root.get("replay.start_delay", replay_start_delay_s, Range::Closed(0, 60), "s"));
+  if (backend == "replay" && replay_file.empty())
+    return InvalidArgument(root.where("backend"), ": backend 'replay' needs replay.file (a tn-driver recording)");
   TN_RETURN_IF_ERROR(root.get("world", world_file));
   TN_RETURN_IF_ERROR(root.get("start.position", start_position, Range::Closed(-1e6, 1e6), "m"));
   TN_RETURN_IF_ERROR(root.get("start.yaw", start_yaw_deg, Range::Closed(-360, 360), "deg"));

@@ -45,8 +45,11 @@ struct CommandFailsafeOptions {
 };
 
 struct DriverOptions {
-  std::string backend = "sim";                    ///< YAML `backend`: "sim" (only one so far; "replay" is planned).
-  std::string world_file;                         ///< YAML `world`: STL of the world mesh ("" = empty world).
+  std::string backend = "sim";  ///< YAML `backend`: "sim" or "replay" (plays `replay.file`).
+  std::string record_file;      ///< YAML `record`: sim backend writes every sensor sample published here ("" = off).
+  std::string replay_file;      ///< YAML `replay.file`: recording to play back (backend replay).
+  double replay_start_delay_s = 1.0;  ///< YAML `replay.start_delay`: wall wait before the first sample [s], [0, 60].
+  std::string world_file;             ///< YAML `world`: STL of the world mesh ("" = empty world).
   Eigen::Vector3d start_position{0.0, 0.0, 1.0};  ///< YAML `start.position` [m] world ENU.
   double start_yaw_deg = 0.0;                     ///< YAML `start.yaw` [deg], [-360, 360].
   /// YAML `start.hover`: start flying (velocity 0, thrust g) rather than at rest; ignored when the
