@@ -11,7 +11,7 @@ receding:
   planning_latency: 0.05 # [s] expected latency: a replan starts at the committed state at now + this
   adapt_latency: true    # raise it to latency_factor x the measured latency (EMA), up to max_latency
   latency_factor: 1.5
-  max_latency: 0.5       # [s]
+  max_latency: 1.0       # [s] (a plan finished after its start time is not published)
   max_plan_age: 1.0      # [s] replan at least this often while the plan does not end at the waypoint
   retry_period: 0.25     # [s] wait after a failed plan (the committed plan is kept)
   failure_shrink: 0.6    # the next local goal is this much nearer after a failure
@@ -21,6 +21,9 @@ receding:
   goal_clearance: 0.05   # [m] beyond r + verifier margin + cell covering radius
   min_goal_distance: 0.3 # [m]
   window_margin: 0.3     # [m] local goal keeps r + this from the map window's faces
+  goal_lattice_step: 0.25 # [m] lattice search for the local goal making most progress when the straight way is blocked
+  standoff: 1.0          # [m] a local goal pulled back (obstacle or unknown ahead) is pulled back this much more:
+                         # room to run up to a gap (SE(3) plans from rest right before a wall rarely converge)
   stop_speed: 0.3        # [m/s] goal reached below this speed
   frontier_points: true  # unknown cells next to free ones are obstacles for corridors and verifier
   verify_cell_margin: false  # raise the verifier margin to the HRM covering radius (see receding.hpp)

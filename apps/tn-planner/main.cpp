@@ -211,7 +211,12 @@ int main(int argc, char** argv) {
   std::thread worker([&] {
     // Real-time priority for the planning thread; the Planner's search threads are created below,
     // from this thread, and inherit its policy (pthread's default PTHREAD_INHERIT_SCHED).
-    tn::apply_realtime(cfg->realtime, "tn-planner planning");
+    if (cfg->realtime.enabled) {
+      const tn::RealtimeResult rt = tn::apply_realtime(cfg->realtime, "tn-planner planning");
+      if (rt.fifo)
+        tn::log::info("tn-planner: realtime: SCHED_FIFO ", cfg->realtime.priority,
+                      " for the planning thread (the search threads inherit it)");
+    }
     auto rp_or = tn::planner::RecedingPlanner::create(*vehicle, *popt, cfg->receding);
     if (!rp_or) {
       tn::log::error("tn-planner: ", rp_or.status().message());
@@ -229,7 +234,8 @@ int main(int argc, char** argv) {
     }
     tn_msgs::PlannerStatus status;
     tn_msgs::Heartbeat hb;
-    std::uint64_t hb_seq = 0, maps = 0, bad_maps = 0, published = 0, failures = 0;
+    std::uint64_t hb_seq = 0, maps = 0, bad_maps = 0, published = 0, failures = 0, late = 0;
+    const tn::TimeNs late_tolerance = tn::s_to_ns(0.02);  // two tracker cycles
     tn::TimeNs last_hb = 0;
     bool hb_once = false;
     bool goal_reported = false;
@@ -265,9 +271,21 @@ int main(int argc, char** argv) {
         check_ms = rp.last_safety_check_s() * 1e3;
         if (rp.committed_unsafe() && !was_unsafe) tn::log::warn("tn-planner: ", rp.unsafe_reason());
       }
-      const tn::planner::RecedingOutcome out = rp.step(now);
+      tn::planner::RecedingOutcome out = rp.step(now);
       if (out.attempted) {
         const tn::TimeNs done = clock.now();
+        if (out.ok && done > out.start_time_ns + late_tolerance) {
+          // Finished after its own start time: the vehicle has flown on along the committed plan,
+          // and this one may diverge from it before `done` — the tracker would jump back. Keep the
+          // committed plan; the latency estimate learns from it.
+          rp.report_latency(tn::ns_to_s(done - now));
+          rp.revert_last_commit(done);
+          ++late;
+          out.ok = false;
+          out.reason = tn::str("plan finished ", tn::ns_to_s(done - out.start_time_ns),
+                               " s after its start time (planning took ", tn::ns_to_s(done - now),
+                               " s on the tn clock, expected ", rp.expected_latency_s(), " s): not published");
+        }
         if (out.ok) {
           tt::TrajectoryMeta meta;
           meta.stamp_ns = done;
@@ -308,10 +326,11 @@ int main(int argc, char** argv) {
       if (!hb_once || now - last_hb >= tn::s_to_ns(cfg->heartbeat_period_s) || now < last_hb) {
         last_hb = now;
         hb_once = true;
-        const std::string detail = tn::str(
-            to_string(rp.state()), " plans ", published, "/", rp.attempts(), " failures ", failures, " maps ", maps,
-            " bad_maps ", bad_maps, " map_ms ", map_ms, " check_ms ", check_ms, " waypoint ", rp.waypoint_index(),
-            " latency_s ", rp.expected_latency_s(), last_error.empty() ? "" : " last: ", last_error.substr(0, 160));
+        const std::string detail =
+            tn::str(to_string(rp.state()), " plans ", published, "/", rp.attempts(), " failures ", failures, " late ",
+                    late, " maps ", maps, " bad_maps ", bad_maps, " map_ms ", map_ms, " check_ms ", check_ms,
+                    " waypoint ", rp.waypoint_index(), " latency_s ", rp.expected_latency_s(),
+                    last_error.empty() ? "" : " last: ", last_error.substr(0, 160));
         const auto state = !rp.has_map()                                       ? tn_msgs::NODE_STATE_STARTING
                            : rp.state() == tn::planner::RecedingState::kFailed ? tn_msgs::NODE_STATE_DEGRADED
                                                                                : tn_msgs::NODE_STATE_RUNNING;

@@ -90,6 +90,8 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("goal_clearance", goal_clearance_m, Range::Closed(0, 2), "m"));
   TN_RETURN_IF_ERROR(n.get("min_goal_distance", min_goal_distance_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("window_margin", window_margin_m, Range::Closed(0, 5), "m"));
+  TN_RETURN_IF_ERROR(n.get("standoff", standoff_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("goal_lattice_step", goal_lattice_step_m, Range::Closed(0, 2), "m"));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("frontier_points", frontier_points));
   TN_RETURN_IF_ERROR(n.get("verify_cell_margin", verify_cell_margin));
@@ -319,6 +321,22 @@ void RecedingPlanner::update_waypoint() {
   }
 }
 
+bool RecedingPlanner::revert_last_commit(TimeNs now) {
+  if (!has_prev_) return false;
+  committed_ = std::move(prev_.traj);
+  committed_start_ns_ = prev_.start_ns;
+  committed_id_ = prev_.id;
+  committed_goal_ = prev_.goal;
+  last_plan_from_ = prev_.from;
+  last_plan_ns_ = prev_.plan_ns;
+  has_prev_ = false;
+  --successes_;
+  failed_ = true;
+  last_failure_ns_ = now;
+  state_ = RecedingState::kFailed;
+  return true;
+}
+
 std::optional<traj::State> RecedingPlanner::committed_state(TimeNs t) const {
   if (committed_.empty()) return std::nullopt;
   return committed_.state(ns_to_s(t - committed_start_ns_));
@@ -369,17 +387,67 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
   const Eigen::Vector3d w = dir.cross(u).normalized();
   const double ring_step = std::max(opt_.goal_step_m, 0.15);
   const double s_max = std::min(reach_m, dist);
-  for (double s = s_max; s >= opt_.min_goal_distance_m - 1e-9; s -= opt_.goal_step_m) {
-    const Eigen::Vector3d c = from + s * dir;
-    if (admissible_goal(c)) return c;
-    for (double rho = ring_step; rho <= opt_.goal_search_radius_m + 1e-9; rho += ring_step) {
-      const int n = std::max(6, static_cast<int>(std::ceil(2 * M_PI * rho / ring_step)));
-      for (int k = 0; k < n; ++k) {
-        const double ang = 2 * M_PI * k / n;
-        const Eigen::Vector3d q = c + rho * (std::cos(ang) * u + std::sin(ang) * w);
-        if (admissible_goal(q)) return q;
+  // The first admissible point at a distance s <= s_from along the way (and sideways around it).
+  auto search = [&](double s_from, double& s_found) -> std::optional<Eigen::Vector3d> {
+    for (double s = s_from; s >= opt_.min_goal_distance_m - 1e-9; s -= opt_.goal_step_m) {
+      const Eigen::Vector3d c = from + s * dir;
+      s_found = s;
+      if (admissible_goal(c)) return c;
+      for (double rho = ring_step; rho <= opt_.goal_search_radius_m + 1e-9; rho += ring_step) {
+        const int n = std::max(6, static_cast<int>(std::ceil(2 * M_PI * rho / ring_step)));
+        for (int k = 0; k < n; ++k) {
+          const double ang = 2 * M_PI * k / n;
+          const Eigen::Vector3d q = c + rho * (std::cos(ang) * u + std::sin(ang) * w);
+          if (admissible_goal(q)) return q;
+        }
       }
     }
+    return std::nullopt;
+  };
+  // The known free point that makes the most progress towards the waypoint, on a lattice over the
+  // full horizon (sideways ±2 m, up/down ±1.5 m; score = progress − 0.5 · offset): finds goals
+  // beyond a wall, seen through its gap off the straight way, and works after failures shrank the
+  // reach.
+  auto lattice = [&](double& progress) -> std::optional<Eigen::Vector3d> {
+    std::optional<Eigen::Vector3d> best;
+    if (!(opt_.goal_lattice_step_m > 0)) return best;
+    const double step = opt_.goal_lattice_step_m;
+    const double s_end = std::min(opt_.horizon_m, dist);
+    double best_score = -1e300;
+    for (double s = s_end; s >= opt_.min_goal_distance_m - 1e-9; s -= step)
+      for (double a = -2.0; a <= 2.0 + 1e-9; a += step)
+        for (double b = -1.5; b <= 1.5 + 1e-9; b += step) {
+          const double score = s - 0.5 * std::hypot(a, b);
+          if (score <= best_score) continue;
+          const Eigen::Vector3d q = from + s * dir + a * u + b * w;
+          if (admissible_goal(q)) {
+            best = q;
+            best_score = score;
+            progress = s;
+          }
+        }
+    return best;
+  };
+  double s1 = 0;
+  auto g = search(s_max, s1);
+  if (g && s1 >= s_max - 1e-6) return *g;  // the straight way is clear up to the reach
+  // A lattice goal wins only when it lies beyond what blocked the straight way (at least one goal
+  // ball diameter farther), not merely beside it.
+  const double ball = plan_vehicle_.radius_m + planner_opt_.verify.safety_margin_m +
+                      (maps_ ? map::snapshot_covering_radius(maps_->hrm_raw.resolution()) : 0.0) +
+                      opt_.goal_clearance_m;
+  double s_lat = 0;
+  if (auto gl = lattice(s_lat); gl && (!g || s_lat > s1 + 2 * ball)) return *gl;
+  if (g) {
+    // Pulled back (something in the way, or unknown space): stop `standoff_m` earlier still, so a
+    // vehicle that has to stop there keeps room to run up to a gap when the next plan goes through.
+    // Already that near: the pulled-back goal itself (holding there instead deadlocks: from rest
+    // the LiDAR often cannot see through the gap far enough for a goal beyond it).
+    if (opt_.standoff_m > 0) {
+      double s2 = 0;
+      if (auto g2 = search(s1 - opt_.standoff_m, s2)) return *g2;
+    }
+    return *g;
   }
   return Error(ErrorCode::kFailed, "no known free space for a local goal on the way to waypoint ", waypoint_, " (",
                wp.transpose(), ") within ", s_max, " m of (", from.transpose(), ")");
@@ -440,6 +508,8 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   if (!out.result.ok) return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason);
   out.ok = true;
   out.traj = out.result.traj;
+  prev_ = Committed{committed_, committed_start_ns_, committed_id_, committed_goal_, last_plan_from_, last_plan_ns_};
+  has_prev_ = true;
   committed_ = out.traj;
   committed_start_ns_ = out.start_time_ns;
   committed_id_ = out.plan_id;

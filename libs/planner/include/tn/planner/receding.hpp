@@ -87,8 +87,18 @@ struct RecedingOptions {
   double goal_clearance_m = 0.05;     ///< Extra clearance of the local goal [m], [0, 2].
   double min_goal_distance_m = 0.3;   ///< A local goal nearer than this to the start is no progress [m], [0, 10].
   double window_margin_m = 0.3;       ///< The local goal keeps r + this from the map window's faces [m], [0, 5].
-  double stop_speed_mps = 0.3;        ///< Goal reached only below this speed [m/s], (0, 10].
-  bool frontier_points = true;        ///< OccupancyPlanningOptions::frontier_points of the planning map.
+  /// A local goal pulled back from the horizon (an obstacle or unknown space on the way) is pulled
+  /// back this much further, if that is still admissible and beyond min_goal_distance_m: a vehicle
+  /// that stops there keeps room to accelerate into a gap (an SE(3) plan from rest right in front of
+  /// a wall rarely converges). [m], [0, 10]; 0 = off.
+  double standoff_m = 0.0;
+  /// When the straight way is blocked before the reach: also search a lattice of this step over the
+  /// full horizon (±2 m sideways, ±1.5 m up/down) for the admissible point with the most progress
+  /// towards the waypoint (progress − 0.5 · offset), e.g. behind a wall, seen through its gap; it wins
+  /// when it gets farther than the pulled-back straight goal. [m], [0, 2]; 0 = off.
+  double goal_lattice_step_m = 0.0;
+  double stop_speed_mps = 0.3;  ///< Goal reached only below this speed [m/s], (0, 10].
+  bool frontier_points = true;  ///< OccupancyPlanningOptions::frontier_points of the planning map.
   /// Raise the planner's verifier margin (and with it the corridor margin) to at least the HRM
   /// cell's covering radius h·√3/2: the map's obstacle points are cell centres, so only then is a
   /// verified plan clear of every occupied CELL. Off by default: with h = 0.08 it costs 3 cm per
@@ -97,7 +107,7 @@ struct RecedingOptions {
 
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
-  /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin [m],
+  /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step [m],
   /// stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
@@ -148,6 +158,11 @@ class RecedingPlanner {
   void set_vehicle_state(const traj::State& state, TimeNs stamp);
   /// Adopts a trajectory as committed (e.g. the last one on tn/trajectory after a restart).
   void set_committed(traj::Trajectory traj, TimeNs start_time_ns, std::uint64_t plan_id);
+  /// Undoes the commit of the last successful step() (the caller could not publish it, e.g. it was
+  /// finished after its own start time, so the tracker would jump back to a state the vehicle has
+  /// already passed): the previous committed plan is restored and the next step() retries.
+  /// False when there is nothing to undo.
+  bool revert_last_commit(TimeNs now);
   /// Feeds back how long (tn clock) the last plan took from step() to publication, for adapt_latency.
   void report_latency(double latency_s);
 
@@ -202,6 +217,15 @@ class RecedingPlanner {
   bool have_state_ = false;
   traj::State vehicle_state_;
   TimeNs vehicle_stamp_ = 0;
+  struct Committed {
+    traj::Trajectory traj;
+    TimeNs start_ns = 0;
+    std::uint64_t id = 0;
+    Eigen::Vector3d goal = Eigen::Vector3d::Zero(), from = Eigen::Vector3d::Zero();
+    TimeNs plan_ns = 0;
+  };
+  Committed prev_;  // what the last successful step() replaced (revert_last_commit)
+  bool has_prev_ = false;
   traj::Trajectory committed_;
   TimeNs committed_start_ns_ = 0;
   std::uint64_t committed_id_ = 0;
