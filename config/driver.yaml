@@ -11,7 +11,7 @@ start:
   yaw: 0.0                   # [deg]
   hover: true                # start flying (thrust g) unless standing on the ground plane
   time: 0.0                  # [s] sim clock at the start
-rate_factor: 1.0             # sim seconds per wall second (0, 10]; 0.5 = half speed; --rate-factor overrides
+rate_factor: 0.5             # sim seconds per wall second (0, 10]; 0.5 = half speed (what the loaded 2-core VM keeps up with); --rate-factor overrides
 wait_for_first_command: true # keep the sim clock paused until the tracker's first command
 ground_truth_rate: 100.0     # [Hz] tn/ground_truth (at the odometry stamps)
 clock_rate: 200.0            # [Hz] tn/clock samples per sim second
