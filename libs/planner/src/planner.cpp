@@ -249,11 +249,29 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
       // The last retry when the paper's seeds failed, or found no narrow place (e.g. the path
       // passes near the end of a slot, where the ray away from the nearest cell runs along the
       // slot, and point corridors chained through the gap may overlap too thinly for the body, the
-      // paper's Fig. 4): a line seed through the waypoints where the sphere does not fit.
+      // paper's Fig. 4): a line seed through the waypoints where the bare sphere does not fit.
       LineSeed fb;
       Vector3d dir = Vector3d::Zero(), c = Vector3d::Zero();
+      // The narrowest waypoint (least clearance to any point), and the contiguous run around it
+      // where not even the bare sphere (radius r, no margin) fits: the gap itself, not the
+      // approach along a wall that only the margins block.
+      std::vector<double> clear(static_cast<std::size_t>(n), 2 * r);
+      int narrowest = -1;
       for (int i = 0; i < n; ++i) {
-        if (ctx.sphere_free(q[i])) continue;
+        std::uint32_t idx = 0;
+        double d = 0;
+        if (ctx.maps.points.nearest(q[i], 2 * r, idx, d)) clear[static_cast<std::size_t>(i)] = d;
+        if (narrowest < 0 || clear[static_cast<std::size_t>(i)] < clear[static_cast<std::size_t>(narrowest)])
+          narrowest = i;
+      }
+      int lo_i = narrowest, hi_i = narrowest;
+      if (narrowest >= 0 && clear[static_cast<std::size_t>(narrowest)] < r) {
+        while (lo_i > 0 && clear[static_cast<std::size_t>(lo_i - 1)] < r) --lo_i;
+        while (hi_i + 1 < n && clear[static_cast<std::size_t>(hi_i + 1)] < r) ++hi_i;
+      } else {
+        hi_i = lo_i - 1;  // nothing narrow: no seed
+      }
+      for (int i = std::max(lo_i, 0); i <= hi_i; ++i) {
         if (fb.count == 0) fb.first = i;
         fb.last = i;
         ++fb.count;
@@ -270,8 +288,7 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
           lo = std::min(lo, along);
           hi = std::max(hi, along);
         }
-        // The sphere-blocked stretch extends r on each side of the narrow place itself.
-        const double len = std::max(hi - lo - 2 * r, ctx.opts.min_line_seed_m);
+        const double len = std::max(hi - lo, ctx.opts.min_line_seed_m);
         fb.midpoint = c + 0.5 * (lo + hi) * fb.direction;
         fb.length = len;
         seeds.push_back(fb);
