@@ -857,6 +857,19 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
             wctx.body_clearance = ctx.body_clearance;
             wctx.end_clearance = ctx.end_clearance;
             again[k] = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
+            const Se3Block& old_block = blocks[redo[k]];
+            if (!again[k] || again[k]->q_begin != old_block.q_begin || again[k]->q_end != old_block.q_end) {
+              // Too stiff for this block: a milder setting (×30, the reference speed kept).
+              PlannerOptions mild = options_;
+              for (double* wgt : {&mild.optim_se3.weight_free_end, &mild.optim_se3.weight_free_end_acc,
+                                  &mild.optim_se3.weight_free_end_jerk})
+                *wgt *= 30.0;
+              Context mctx{maps, vehicle_, mild, w.scratch};
+              mctx.point_margin = ctx.point_margin;
+              mctx.body_clearance = ctx.body_clearance;
+              mctx.end_clearance = ctx.end_clearance;
+              again[k] = internal::solve_se3_with_retries(mctx, w.qd, w.run_before, w.run_after);
+            }
           });
         }
         p.finish();
