@@ -7,6 +7,7 @@
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "line_seed.hpp"
@@ -224,6 +225,51 @@ Status chain_along(Context& ctx, const std::vector<Vector3d>& q, int from, int t
   return Status::Ok();
 }
 
+/// A line seed through the narrowest waypoint of q[lo..hi] (least clearance to any point) and the
+/// contiguous run around it where not even the bare sphere (radius r, no margin) fits: the gap
+/// itself, not an approach along a wall that only the margins block. None if nothing is that narrow.
+std::optional<LineSeed> narrowest_seed(const Context& ctx, const std::vector<Vector3d>& q, int lo, int hi) {
+  const int n = static_cast<int>(q.size());
+  const double r = ctx.vehicle.radius_m;
+  lo = std::max(lo, 0);
+  hi = std::min(hi, n - 1);
+  if (hi < lo) return std::nullopt;
+  std::vector<double> clear(static_cast<std::size_t>(n), 2 * r);
+  int narrowest = -1;
+  for (int i = lo; i <= hi; ++i) {
+    std::uint32_t idx = 0;
+    double d = 0;
+    if (ctx.maps.points.nearest(q[i], 2 * r, idx, d)) clear[static_cast<std::size_t>(i)] = d;
+    if (narrowest < 0 || clear[static_cast<std::size_t>(i)] < clear[static_cast<std::size_t>(narrowest)]) narrowest = i;
+  }
+  if (narrowest < 0 || clear[static_cast<std::size_t>(narrowest)] >= r) return std::nullopt;
+  int a = narrowest, b = narrowest;
+  while (a > lo && clear[static_cast<std::size_t>(a - 1)] < r) --a;
+  while (b < hi && clear[static_cast<std::size_t>(b + 1)] < r) ++b;
+  LineSeed fb;
+  Vector3d dir = Vector3d::Zero(), c = Vector3d::Zero();
+  for (int i = a; i <= b; ++i) {
+    c += q[i];
+    const Vector3d tangent = q[std::min(i + 1, n - 1)] - q[std::max(i - 1, 0)];
+    if (tangent.norm() > 1e-9) dir += tangent.normalized();
+  }
+  fb.first = a;
+  fb.last = b;
+  fb.count = b - a + 1;
+  if (fb.count < 2 || dir.norm() < 1e-9) return std::nullopt;
+  fb.direction = dir.normalized();
+  c /= fb.count;
+  double t0 = 1e300, t1 = -1e300;
+  for (int i = a; i <= b; ++i) {
+    const double along = (q[i] - c).dot(fb.direction);
+    t0 = std::min(t0, along);
+    t1 = std::max(t1, along);
+  }
+  fb.length = std::max(t1 - t0, ctx.opts.min_line_seed_m);
+  fb.midpoint = c + 0.5 * (t0 + t1) * fb.direction;
+  return fb;
+}
+
 /// SE(3) sub-problem around the HRS path q. On success the block's ends are waypoints of q that are
 /// free for the sphere (so R3 pieces can join there).
 double polyline_length(const std::vector<Vector3d>& pts, std::size_t from, std::size_t to) {
@@ -250,49 +296,25 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
       // passes near the end of a slot, where the ray away from the nearest cell runs along the
       // slot, and point corridors chained through the gap may overlap too thinly for the body, the
       // paper's Fig. 4): a line seed through the waypoints where the bare sphere does not fit.
-      LineSeed fb;
-      Vector3d dir = Vector3d::Zero(), c = Vector3d::Zero();
-      // The narrowest waypoint (least clearance to any point), and the contiguous run around it
-      // where not even the bare sphere (radius r, no margin) fits: the gap itself, not the
-      // approach along a wall that only the margins block.
-      std::vector<double> clear(static_cast<std::size_t>(n), 2 * r);
-      int narrowest = -1;
-      for (int i = 0; i < n; ++i) {
-        std::uint32_t idx = 0;
-        double d = 0;
-        if (ctx.maps.points.nearest(q[i], 2 * r, idx, d)) clear[static_cast<std::size_t>(i)] = d;
-        if (narrowest < 0 || clear[static_cast<std::size_t>(i)] < clear[static_cast<std::size_t>(narrowest)])
-          narrowest = i;
-      }
-      int lo_i = narrowest, hi_i = narrowest;
-      if (narrowest >= 0 && clear[static_cast<std::size_t>(narrowest)] < r) {
-        while (lo_i > 0 && clear[static_cast<std::size_t>(lo_i - 1)] < r) --lo_i;
-        while (hi_i + 1 < n && clear[static_cast<std::size_t>(hi_i + 1)] < r) ++hi_i;
-      } else {
-        hi_i = lo_i - 1;  // nothing narrow: no seed
-      }
-      for (int i = std::max(lo_i, 0); i <= hi_i; ++i) {
-        if (fb.count == 0) fb.first = i;
-        fb.last = i;
-        ++fb.count;
-        c += q[i];
-        const Vector3d tangent = q[std::min(i + 1, n - 1)] - q[std::max(i - 1, 0)];
-        if (tangent.norm() > 1e-9) dir += tangent.normalized();
-      }
-      if (fb.count >= 2 && dir.norm() > 1e-9) {
-        fb.direction = dir.normalized();
-        c /= fb.count;
-        double lo = 1e300, hi = -1e300;
-        for (int i = fb.first; i <= fb.last; ++i) {
-          const double along = (q[i] - c).dot(fb.direction);
-          lo = std::min(lo, along);
-          hi = std::max(hi, along);
+      if (auto fb = narrowest_seed(ctx, q, 0, n - 1)) seeds.push_back(*fb);
+    } else {
+      // Every stretch of the path where the sphere does not fit must lie inside the block: one
+      // the paper's seeds miss (e.g. a second wall in a merged segment) gets its own seed.
+      for (int i = 0; i < n;) {
+        if (ctx.sphere_free(q[i])) {
+          ++i;
+          continue;
         }
-        const double len = std::max(hi - lo, ctx.opts.min_line_seed_m);
-        fb.midpoint = c + 0.5 * (lo + hi) * fb.direction;
-        fb.length = len;
-        seeds.push_back(fb);
+        int j = i;
+        while (j + 1 < n && !ctx.sphere_free(q[j + 1])) ++j;
+        bool covered = false;
+        for (const LineSeed& sd : seeds) covered = covered || (sd.first <= j && sd.last >= i);
+        if (!covered && !seeds.empty()) {
+          if (auto fb = narrowest_seed(ctx, q, i, j)) seeds.push_back(*fb);
+        }
+        i = j + 1;
       }
+      std::sort(seeds.begin(), seeds.end(), [](const LineSeed& x, const LineSeed& y) { return x.first < y.first; });
     }
   }
   // The narrow part: from the first to the last narrow waypoint (or the whole path if none).
