@@ -116,13 +116,20 @@ void expect_gaps_crossed_by_se3(const tn::traj::Trajectory& traj, const std::vec
   }
 }
 
-class MazeTest : public ::testing::TestWithParam<std::pair<int, int>> {};
+struct MazeCase {
+  int walls, seed;
+  int pillars = 0;            // per bay between walls
+  double wall_spacing = 4.0;  // [m]
+};
+class MazeTest : public ::testing::TestWithParam<MazeCase> {};
 
 TEST_P(MazeTest, SucceedsVerifiesAndCrossesEveryGapInSe3) {
-  const auto [walls, seed] = GetParam();
+  const auto [walls, seed, pillars, spacing] = GetParam();
   Fixture f;
   tn::map::MazeOptions mo;
   mo.walls = walls;
+  mo.pillars_per_bay = pillars;
+  mo.wall_spacing_m = spacing;
   auto world = tn::map::make_maze(static_cast<std::uint64_t>(seed), mo);
   ASSERT_TRUE(world.ok()) << world.status().message();
   const PlanResult r = f.plan(world->mesh, world->bounds, world->start, world->goal);
@@ -135,16 +142,20 @@ TEST_P(MazeTest, SucceedsVerifiesAndCrossesEveryGapInSe3) {
 }
 
 #ifndef TN_ACCEPTANCE
-const auto kMazes =
-    ::testing::Values(std::pair{1, 1}, std::pair{1, 7}, std::pair{3, 11}, std::pair{5, 2}, std::pair{10, 3});
+// Tuning seeds; one maze with pillars between walls 3 m apart (two walls in one padded segment).
+const auto kMazes = ::testing::Values(MazeCase{1, 1}, MazeCase{1, 7}, MazeCase{3, 11}, MazeCase{5, 2}, MazeCase{10, 3},
+                                      MazeCase{6, 20, 2, 3.0});
 #else
-// Held-out seeds (never tuned on): the 10-wall mazes 100-109.
-const auto kMazes = ::testing::Values(std::pair{10, 100}, std::pair{10, 101}, std::pair{10, 102}, std::pair{10, 103},
-                                      std::pair{10, 104}, std::pair{10, 105}, std::pair{10, 106}, std::pair{10, 107},
-                                      std::pair{10, 108}, std::pair{10, 109});
+// Held-out seeds (never tuned on): the 10-wall mazes 100-109, and 6-wall mazes with pillars.
+const auto kMazes =
+    ::testing::Values(MazeCase{10, 100}, MazeCase{10, 101}, MazeCase{10, 102}, MazeCase{10, 103}, MazeCase{10, 104},
+                      MazeCase{10, 105}, MazeCase{10, 106}, MazeCase{10, 107}, MazeCase{10, 108}, MazeCase{10, 109},
+                      MazeCase{6, 200, 2, 3.0}, MazeCase{6, 201, 2, 3.0}, MazeCase{6, 202, 2, 3.0});
 #endif
 INSTANTIATE_TEST_SUITE_P(Walls, MazeTest, kMazes, [](const auto& param_info) {
-  return "walls" + std::to_string(param_info.param.first) + "_seed" + std::to_string(param_info.param.second);
+  const MazeCase& c = param_info.param;
+  return "walls" + std::to_string(c.walls) + "_seed" + std::to_string(c.seed) +
+         (c.pillars > 0 ? "_pillars" + std::to_string(c.pillars) : std::string());
 });
 
 /// A closed room 8 x 3 x 3 m with one wall across it at x = 4 holding one hole.
