@@ -33,6 +33,7 @@
 #endif
 
 #include "args.hpp"
+#include "daemon_hooks.hpp"
 #include "recording.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
@@ -277,8 +278,10 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
   tn_msgs::Odometry odom_msg;
   tn_msgs::PointCloud cloud_msg;
   tn_msgs::SimClock clock_msg;
+  tn::daemon::install_stall_hook();
   for (const auto& r : *recs) {
     if ((*stop)->requested()) break;
+    tn::daemon::maybe_stall(kNode);
     std::this_thread::sleep_until(wall_start +
                                   dur(tn::ns_to_s(std::max<tn::TimeNs>(0, r.stamp - t0)) / opt.rate_factor));
     tn::Status s;
@@ -477,7 +480,9 @@ int main(int argc, char** argv) {
   if (opt.wait_for_first_command) {
     tn::log::info("sim clock paused at t = ", tn::ns_to_s(core->now()), " s until the first command on ",
                   tt::topics::kControl);
+    tn::daemon::install_stall_hook();
     while (!(*stop)->requested() && !take_command()) {
+      tn::daemon::maybe_stall(kNode);
       pubs.publish_truth(core->now(), core->simulator().state(), true);
       pubs.publish_clock(core->now(), 0.0);
       if (std::chrono::steady_clock::now() >= next_hb) {
@@ -502,7 +507,12 @@ int main(int argc, char** argv) {
     return wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                        std::chrono::duration<double>(tn::ns_to_s(t - sim0) / rate));
   };
+  tn::daemon::install_stall_hook();
   while (!(*stop)->requested()) {
+    if (tn::daemon::maybe_stall(kNode)) {  // debug hook (SIGUSR2): the sim then slows down, as when behind
+      wall0 = std::chrono::steady_clock::now();
+      sim0 = core->now();
+    }
     const SteadyTime wall_now = std::chrono::steady_clock::now();
     const tn::TimeNs target = sim0 + tn::s_to_ns(std::chrono::duration<double>(wall_now - wall0).count() * rate);
     if (tn::ns_to_s(target - core->now()) > opt.max_lag_s * rate) {

@@ -8,6 +8,10 @@ if(TARGET tn_transport)
 tn_add_executable(tn-mapper SOURCES main.cpp ${PROJECT_SOURCE_DIR}/apps/tn/args.cpp
                   DEPS tn_mapper_core tn::transport)
 target_include_directories(tn-mapper PRIVATE ${PROJECT_SOURCE_DIR}/apps/tn)
+if(TARGET PkgConfig::SYSTEMD)  # sd_notify READY / WATCHDOG / STOPPING
+  target_link_libraries(tn-mapper PRIVATE PkgConfig::SYSTEMD)
+  target_compile_definitions(tn-mapper PRIVATE TN_HAVE_SYSTEMD=1)
+endif()
 endif()
 
 if(TN_BUILD_TESTS)

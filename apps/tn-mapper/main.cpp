@@ -15,6 +15,7 @@
 #include <string>
 
 #include "args.hpp"
+#include "daemon_hooks.hpp"
 #include "mapper_core.hpp"
 #include "tn/core/log.hpp"
 #include "tn/core/realtime.hpp"
@@ -150,6 +151,9 @@ int main(int argc, char** argv) {
        {sub_clock.status(), sub_odom.status(), sub_imu.status(), sub_pts.status(), pub_map.status(), pub_hb.status()})
     if (!s.ok()) return fail(1, s);
 
+  tn::daemon::install_stall_hook();
+  tn::daemon::Watchdog watchdog;
+  tn::daemon::notify("READY=1");
   tn::log::info("tn-mapper: window ", cfg->mapper.occupancy.window_size_m.transpose(),
                 " m, h = ", cfg->mapper.occupancy.resolution_m, " m, r = ", cfg->mapper.occupancy.lrm_resolution_m,
                 " m, clock ", cfg->clock, ", publishing ", tt::topics::kMap, " at ", cfg->mapper.publish_rate_hz,
@@ -168,6 +172,8 @@ int main(int argc, char** argv) {
   const tn::TimeNs hb_period = tn::s_to_ns(cfg->mapper.heartbeat_period_s);
 
   while (!(*stop)->wait_for(0.002)) {
+    tn::daemon::maybe_stall("tn-mapper");
+    watchdog.feed();
     {
       std::lock_guard<std::mutex> lock(mu);
       odom_batch.swap(odom_inbox);
@@ -229,6 +235,7 @@ int main(int argc, char** argv) {
       (void)pub_hb->publish(hb);
     }
   }
+  tn::daemon::notify("STOPPING=1");
   tt::fill_node_heartbeat(clock.now(), "tn-mapper", tn_msgs::NODE_STATE_STOPPING, ++hb_seq, "shutdown", hb);
   (void)pub_hb->publish(hb);
   (void)pub_hb->wait_for_acknowledgments(0.5);

@@ -36,6 +36,7 @@
 #endif
 
 #include "args.hpp"
+#include "daemon_hooks.hpp"
 #include "tn/control/tracker_core.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
@@ -290,7 +291,9 @@ int main(int argc, char** argv) {
     notify("WATCHDOG=1");
   };
 
+  tn::daemon::install_stall_hook();
   while (!(*stop)->requested()) {
+    tn::daemon::maybe_stall("tn-tracker");
     std::optional<tc::PlannedTrajectory> traj;
     std::uint64_t planner_hb = 0;
     tc::OdometryInput odom;
