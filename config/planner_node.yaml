@@ -22,6 +22,8 @@ receding:
   min_goal_distance: 0.3 # [m]
   window_margin: 0.3     # [m] local goal keeps r + this from the map window's faces
   goal_lattice_step: 0.25 # [m] lattice search for the local goal making most progress when the straight way is blocked
+  retreat_after: 8       # failed attempts in a row at rest before the next goal backs off (0 = never)
+  retreat: 1.0           # [m] how far back (away from the waypoint, in known free space)
   standoff: 1.0          # [m] a local goal pulled back (obstacle or unknown ahead) is pulled back this much more:
                          # room to run up to a gap (SE(3) plans from rest right before a wall rarely converge)
   stop_speed: 0.3        # [m/s] goal reached below this speed

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "args.hpp"
+#include "daemon_hooks.hpp"
 #include "tn/core/log.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
@@ -147,6 +148,7 @@ int main(int argc, char** argv) {
 
   auto stop = tt::ShutdownFlag::install();
   if (!stop) return fail(1, stop.status());
+  tn::daemon::install_stall_hook();
   auto dp = tt::Participant::create(cfg->dds);
   if (!dp) return fail(2, dp.status());
 
@@ -242,7 +244,12 @@ int main(int argc, char** argv) {
     std::string last_error;
     double map_ms = 0, check_ms = 0;
     const double period = 1.0 / cfg->loop_rate_hz;
+    tn::daemon::Watchdog watchdog;
+    tn::daemon::notify("READY=1");
     while (!(*stop)->wait_for(period)) {
+      // The planning loop is this daemon's main loop: the watchdog starves when it is stuck.
+      tn::daemon::maybe_stall("tn-planner");
+      watchdog.feed();
       if (!have_clock) continue;
       tn::TimeNs now = clock.now();
       if (auto m = sub_mission->take_latest()) {
@@ -338,6 +345,7 @@ int main(int argc, char** argv) {
         (void)pub_hb->publish(hb);
       }
     }
+    tn::daemon::notify("STOPPING=1");
     tt::fill_node_heartbeat(clock.now(), "tn-planner", tn_msgs::NODE_STATE_STOPPING, ++hb_seq, "shutdown", hb);
     (void)pub_hb->publish(hb);
     (void)pub_hb->wait_for_acknowledgments(0.5);

@@ -74,7 +74,7 @@ TEST(Flight, ThreeWallMazeThroughGapsDiscoveredInFlight) {
 
   ChildProcess fly({TN_TOOL, "fly", "--world", (dir / "maze.stl").string(), "--mission",
                     (dir / "mission.yaml").string(), "--driver-config", (dir / "driver.yaml").string(), "--out",
-                    (dir / "fly").string(), "--timeout", "90", "--bin", TN_BIN_DIR},
+                    (dir / "fly").string(), "--timeout", "80", "--bin", TN_BIN_DIR},
                    (dir / "fly.out").string(), (dir / "fly.err").string());
   ASSERT_TRUE(fly.started());
   const auto code = fly.wait(230);

@@ -92,6 +92,8 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("window_margin", window_margin_m, Range::Closed(0, 5), "m"));
   TN_RETURN_IF_ERROR(n.get("standoff", standoff_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("goal_lattice_step", goal_lattice_step_m, Range::Closed(0, 2), "m"));
+  TN_RETURN_IF_ERROR(n.get("retreat_after", retreat_after, Range::Closed(0, 1000), ""));
+  TN_RETURN_IF_ERROR(n.get("retreat", retreat_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("frontier_points", frontier_points));
   TN_RETURN_IF_ERROR(n.get("verify_cell_margin", verify_cell_margin));
@@ -478,6 +480,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     out.start = *committed_state(out.start_time_ns);
   }
   auto fail = [&](std::string why) {
+    ++fail_streak_;
     out.ok = false;
     out.reason = std::move(why);
     failed_ = true;
@@ -488,7 +491,28 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     return out;
   };
   const double reach = opt_.horizon_m * reach_scale_;
-  auto goal = local_goal(out.start.p, reach);
+  Expected<Eigen::Vector3d> goal = Error(ErrorCode::kFailed, "no local goal");
+  // Stuck at rest (e.g. just before a wall whose gap it cannot see through or plan into from
+  // there): back off along the way, so the LiDAR sees through the gap at a shallower angle and the
+  // next plan has room to run up.
+  const bool at_rest = !have_state_ || vehicle_state_.v.norm() < opt_.stop_speed_mps;
+  if (opt_.retreat_after > 0 && fail_streak_ >= opt_.retreat_after && at_rest) {
+    fail_streak_ = 0;
+    const Eigen::Vector3d away = mission_.waypoints[waypoint_] - out.start.p;
+    if (away.norm() > 1e-6) {
+      const Eigen::Vector3d back = -away.normalized();
+      for (double d = opt_.retreat_m; d >= opt_.min_goal_distance_m; d -= opt_.goal_step_m) {
+        const Eigen::Vector3d q = out.start.p + d * back;
+        if (admissible_goal(q)) {
+          goal = q;
+          log::info("receding: ", opt_.retreat_after, " failures in a row at rest: backing off ", d, " m to (",
+                    q.transpose(), ")");
+          break;
+        }
+      }
+    }
+  }
+  if (!goal) goal = local_goal(out.start.p, reach);
   if (!goal) return fail(goal.status().message());
   out.goal = traj::State{};
   out.goal.p = *goal;  // at rest: v = a = j = 0
@@ -520,6 +544,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   unsafe_reason_.clear();
   failed_ = false;
   reach_scale_ = 1.0;
+  fail_streak_ = 0;
   ++successes_;
   state_ = RecedingState::kFlying;
   out.wall_time_s = sw.elapsed_s();

@@ -97,6 +97,10 @@ struct RecedingOptions {
   /// towards the waypoint (progress − 0.5 · offset), e.g. behind a wall, seen through its gap; it wins
   /// when it gets farther than the pulled-back straight goal. [m], [0, 2]; 0 = off.
   double goal_lattice_step_m = 0.0;
+  /// After this many failed attempts in a row with the vehicle at rest, the next local goal is up to
+  /// `retreat_m` back, away from the waypoint (in known free space). [-], [0, 1000]; 0 = never.
+  int retreat_after = 0;
+  double retreat_m = 1.0;       ///< [m], [0, 10].
   double stop_speed_mps = 0.3;  ///< Goal reached only below this speed [m/s], (0, 10].
   bool frontier_points = true;  ///< OccupancyPlanningOptions::frontier_points of the planning map.
   /// Raise the planner's verifier margin (and with it the corridor margin) to at least the HRM
@@ -107,8 +111,8 @@ struct RecedingOptions {
 
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
-  /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step [m],
-  /// stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
+  /// retreat [m], retreat_after, stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -237,6 +241,7 @@ class RecedingPlanner {
   bool failed_ = false;
   TimeNs last_failure_ns_ = 0;
   double reach_scale_ = 1.0;
+  int fail_streak_ = 0;
   double latency_ema_s_ = -1.0;
   std::uint64_t attempts_ = 0, successes_ = 0;
   RecedingState state_ = RecedingState::kIdle;
