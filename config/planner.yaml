@@ -36,4 +36,5 @@ optim_se3:
   weights: {time: 16384, corridor: 1.28e7, velocity: 1.28e6, acceleration: 1.28e6, jerk: 1.28e5, thrust: 1.28e6, body_rate: 1.28e6,
             free_end: 1000, free_end_acc: 100, free_end_jerk: 10}  # [1/s], per unit violation x s; free_end*: pull of the free end v to the path direction, a and j to 0
 optim_r3:
-  default_pieces_per_corridor: 2
+  default_pieces_per_corridor: 1   # first attempt; the planner retries with 2, then legs of <= 1 m
+  samples_per_piece: 8   # (forest courses: 3x less R3 time than 2 pieces x 16 samples, same success)

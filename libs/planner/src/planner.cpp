@@ -165,7 +165,10 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
       std::pair{ctx.opts.max_leg_m, std::max(1, k0 - 1)}, std::pair{short_leg, k0}};
   std::string why;
   double built_for = -1;
+  std::vector<std::pair<double, int>> tried;
   for (const auto& [max_leg, k] : attempts) {
+    if (std::find(tried.begin(), tried.end(), std::pair{max_leg, k}) != tried.end()) continue;  // k0 = 1
+    tried.emplace_back(max_leg, k);
     if (max_leg != built_for) {
       const std::size_t before = legs.size();
       TN_RETURN_IF_ERROR(build(max_leg));
