@@ -94,6 +94,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("goal_lattice_step", goal_lattice_step_m, Range::Closed(0, 2), "m"));
   TN_RETURN_IF_ERROR(n.get("retreat_after", retreat_after, Range::Closed(0, 1000), ""));
   TN_RETURN_IF_ERROR(n.get("retreat", retreat_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("frontier_points", frontier_points));
   TN_RETURN_IF_ERROR(n.get("verify_cell_margin", verify_cell_margin));
@@ -327,6 +328,7 @@ bool RecedingPlanner::revert_last_commit(TimeNs now) {
   if (!has_prev_) return false;
   committed_ = std::move(prev_.traj);
   committed_start_ns_ = prev_.start_ns;
+  committed_se3_end_ns_ = prev_.se3_end_ns;
   committed_id_ = prev_.id;
   committed_goal_ = prev_.goal;
   last_plan_from_ = prev_.from;
@@ -356,6 +358,10 @@ ReplanTrigger RecedingPlanner::due(TimeNs now) const {
   if (failed_) return ReplanTrigger::kRetry;
   // A committed plan that already ends at the current waypoint needs no refresh while it is safe.
   if ((committed_goal_ - mission_.waypoints[waypoint_]).norm() < 1e-6) return ReplanTrigger::kNone;
+  // The committed plan goes through a narrow place (SE(3) pieces) not yet flown, and is safe:
+  // keep it until past that place (a newer plan from a state just before a gap often winds up
+  // and loops back instead of going through).
+  if (opt_.hold_through_gaps && now < committed_se3_end_ns_) return ReplanTrigger::kNone;
   if (have_state_ && (vehicle_state_.p - last_plan_from_).norm() >= opt_.replan_distance_m)
     return ReplanTrigger::kDistance;
   if (opt_.max_plan_age_s > 0 && ns_to_s(now - last_plan_ns_) >= opt_.max_plan_age_s) return ReplanTrigger::kAge;
@@ -532,10 +538,20 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   if (!out.result.ok) return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason);
   out.ok = true;
   out.traj = out.result.traj;
-  prev_ = Committed{committed_, committed_start_ns_, committed_id_, committed_goal_, last_plan_from_, last_plan_ns_};
+  prev_ = Committed{committed_,      committed_start_ns_, committed_id_,        committed_goal_,
+                    last_plan_from_, last_plan_ns_,       committed_se3_end_ns_};
   has_prev_ = true;
   committed_ = out.traj;
   committed_start_ns_ = out.start_time_ns;
+  committed_se3_end_ns_ = 0;
+  {
+    double t_end = 0, t = 0;
+    for (const traj::Piece& pc : committed_.pieces()) {
+      t += pc.duration;
+      if (pc.kind == traj::PieceKind::kSE3) t_end = t;
+    }
+    if (t_end > 0) committed_se3_end_ns_ = committed_start_ns_ + s_to_ns(t_end);
+  }
   committed_id_ = out.plan_id;
   committed_goal_ = out.goal.p;
   last_plan_from_ = have_state_ ? vehicle_state_.p : out.start.p;

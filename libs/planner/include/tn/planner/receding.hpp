@@ -100,7 +100,10 @@ struct RecedingOptions {
   /// After this many failed attempts in a row with the vehicle at rest, the next local goal is up to
   /// `retreat_m` back, away from the waypoint (in known free space). [-], [0, 1000]; 0 = never.
   int retreat_after = 0;
-  double retreat_m = 1.0;       ///< [m], [0, 10].
+  double retreat_m = 1.0;  ///< [m], [0, 10].
+  /// While the committed plan still has SE(3) pieces (a narrow place) ahead, no distance / age
+  /// replans (unsafe, waypoint and mission replans still happen). Off by default.
+  bool hold_through_gaps = false;
   double stop_speed_mps = 0.3;  ///< Goal reached only below this speed [m/s], (0, 10].
   bool frontier_points = true;  ///< OccupancyPlanningOptions::frontier_points of the planning map.
   /// Raise the planner's verifier margin (and with it the corridor margin) to at least the HRM
@@ -112,7 +115,7 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// retreat [m], retreat_after, hold_through_gaps, stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -227,11 +230,13 @@ class RecedingPlanner {
     std::uint64_t id = 0;
     Eigen::Vector3d goal = Eigen::Vector3d::Zero(), from = Eigen::Vector3d::Zero();
     TimeNs plan_ns = 0;
+    TimeNs se3_end_ns = 0;
   };
   Committed prev_;  // what the last successful step() replaced (revert_last_commit)
   bool has_prev_ = false;
   traj::Trajectory committed_;
   TimeNs committed_start_ns_ = 0;
+  TimeNs committed_se3_end_ns_ = 0;  // tn time the committed plan's last SE(3) piece ends (0: none)
   std::uint64_t committed_id_ = 0;
   Eigen::Vector3d committed_goal_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_plan_from_ = Eigen::Vector3d::Zero();  // vehicle position when the last plan started
