@@ -100,3 +100,27 @@ TEST(MapperOptions, LoadsTheRepositoryConfig) {
 }
 
 }  // namespace
+
+TEST(MapperCore, StartFreeRadiusFreesOnlyUnknownCellsAroundTheFirstPose) {
+  MapperOptions o = options();
+  o.lidar_translation_m = Vector3d::Zero();
+  o.lidar_rpy_deg = Vector3d::Zero();
+  o.start_free_radius_m = 0.6;
+  auto core = MapperCore::create(o);
+  ASSERT_TRUE(core.ok()) << core.status().message();
+  core->add_odometry(pose(0.0, Vector3d(0, 0, 1.5)));
+  core->add_odometry(pose(0.01, Vector3d(0, 0, 1.5)));
+  // One return 0.4 m below the body (inside the radius): it stays occupied; the rest of the ball,
+  // never seen by a ray, becomes free; beyond the radius stays unknown.
+  tn::map::PointCloud pts = {Vector3d(0, 0, -0.4)};
+  ASSERT_EQ(core->insert(tn::s_to_ns(0.005), pts, false), MapperCore::Insert::kInserted);
+  EXPECT_EQ(core->map().state(Vector3d(0, 0, 1.1)), tn::map::CellState::kOccupied);
+  EXPECT_EQ(core->map().state(Vector3d(0.3, 0.2, 1.3)), tn::map::CellState::kFree);
+  EXPECT_EQ(core->map().state(Vector3d(-0.35, -0.3, 1.7)), tn::map::CellState::kFree);
+  EXPECT_EQ(core->map().state(Vector3d(0.8, 0, 1.5)), tn::map::CellState::kUnknown);
+  // Only with the first scan: a later scan leaves unknown cells unknown.
+  core->add_odometry(pose(0.02, Vector3d(2, 0, 1.5)));
+  core->add_odometry(pose(0.03, Vector3d(2, 0, 1.5)));
+  ASSERT_EQ(core->insert(tn::s_to_ns(0.025), pts, false), MapperCore::Insert::kInserted);
+  EXPECT_EQ(core->map().state(Vector3d(2.3, 0.2, 1.7)), tn::map::CellState::kUnknown);
+}
