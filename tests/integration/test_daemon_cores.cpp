@@ -95,7 +95,9 @@ TEST(DriverCore, OptionsFromYamlRejectUnknownKeysAndReplay) {
   auto replay = ConfigNode::parse("backend: replay\n", "t.yaml");
   const Status s = sim::DriverOptions{}.load(*replay);
   EXPECT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("not implemented"), std::string::npos) << s.message();
+  // A replay backend without its recording is an error naming the key.
+  EXPECT_NE(s.message().find("replay.file"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("t.yaml:1"), std::string::npos) << s.message();
   auto unknown = ConfigNode::parse("rate_factr: 0.5\n", "t.yaml");
   sim::DriverOptions o3;
   ASSERT_TRUE(o3.load(*unknown).ok());
