@@ -200,6 +200,20 @@ TEST(Planner, TiltedSlotIsPassedWithAttitude) {
   EXPECT_GE(r.se3_pieces, 1);
 }
 
+TEST(Planner, FromRestJustBeforeATiltedGapTheFirstBlockStartsAtTheStart) {
+  // A replan from a state just in front of a gap: no waypoint before the narrow place is clear for
+  // the sphere, so the SE(3) block takes the start state itself (no R3 piece before it).
+  Fixture f;
+  const auto mesh = room_with_hole(0.8, 0.40, M_PI / 4);  // wall at x = 4 (faces at 3.95 / 4.05)
+  const auto r = f.plan(mesh, mesh.bounds(), Vector3d(3.6, 0, 1.5), Vector3d(6, 0, 1.5));
+  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_FALSE(r.traj.empty());
+  EXPECT_EQ(r.traj.pieces().front().kind, tn::traj::PieceKind::kSE3);
+  EXPECT_NEAR((r.traj.position(0) - Vector3d(3.6, 0, 1.5)).norm(), 0, 1e-9);
+  EXPECT_NEAR(r.traj.velocity(0).norm(), 0, 1e-6);
+  expect_no_contact_with_mesh(r.traj, mesh, f.vehicle);
+}
+
 TEST(Planner, OfficeQuerySucceedsAndVerifies) {
   Fixture f;
   auto world = tn::map::make_office(std::string(TN_SOURCE_DIR) + "/data/worlds/office/office.stl");

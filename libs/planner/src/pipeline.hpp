@@ -37,6 +37,10 @@ struct Context {
   double body_clearance = 0;  // r + verifier margin: a sphere this big must be free for R3
   double point_margin = 0;    // verifier margin + corridor margin
   double end_clearance = 0;   // r + point_margin + the optimisers' soft margin + 2 cm
+  // A segment that opens at the plan's start (closes at its goal): an SE(3) block reaching its first
+  // (last) waypoint takes this state there, fixed, and no R3 piece comes before (after) it.
+  const traj::State* fixed_head = nullptr;
+  const traj::State* fixed_tail = nullptr;
 
   /// True if a sphere of radius r + margin at p touches no obstacle point (and p is in bounds).
   bool sphere_free(const Vector3d& p) const {
@@ -66,6 +70,8 @@ struct Se3Block {
   traj::Trajectory traj;
   traj::State head, tail;
   int q_begin = 0, q_end = 0;  // indices into the HRS path
+  bool head_is_start = false;  // begins at the plan's start state (Context::fixed_head)
+  bool tail_is_goal = false;   // ends at the plan's goal state (Context::fixed_tail)
 };
 
 /// The polyline resampled so that consecutive points are at most `step` apart (vertices kept).

@@ -367,7 +367,11 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
     ++k;
     if (ctx.end_free(q[k])) qe = k;
   }
-  if (!ctx.end_free(q[qb]) || !ctx.end_free(q[qe]))
+  // A block reaching the plan's start or goal takes that state, fixed (e.g. a replan from a state
+  // just before a gap, where no waypoint before the narrow place is clear for the sphere).
+  const bool head_fixed = qb == 0 && ctx.fixed_head != nullptr;
+  const bool tail_fixed = qe == n - 1 && ctx.fixed_tail != nullptr;
+  if ((!head_fixed && !ctx.end_free(q[qb])) || (!tail_fixed && !ctx.end_free(q[qe])))
     return Error(ErrorCode::kFailed, "no sphere-free waypoint on the HRS path around the narrow place");
 
   std::vector<corridor::Polytope> polys;
@@ -443,8 +447,10 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   const Vector3d dt = (q[std::min(qe + 1, n - 1)] - q[std::max(qe - 1, 0)]);
   prob.head.v = dh.norm() > 1e-9 ? Vector3d(dh.normalized() * v_nom) : Vector3d::Zero();
   prob.tail.v = dt.norm() > 1e-9 ? Vector3d(dt.normalized() * v_nom) : Vector3d::Zero();
-  prob.free_head_vaj = true;
-  prob.free_tail_vaj = true;
+  prob.free_head_vaj = !head_fixed;
+  prob.free_tail_vaj = !tail_fixed;
+  if (head_fixed) prob.head = *ctx.fixed_head;
+  if (tail_fixed) prob.tail = *ctx.fixed_tail;
   for (const auto& p : polys) prob.corridors.push_back(to_h(p));
   // Joints between consecutive corridors: the path point deepest inside both (the optimiser's
   // default, the centroid of the overlap, can lie far off the path and lure it into loops).
@@ -521,6 +527,8 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   block.tail = block.traj.state(block.traj.duration());
   block.q_begin = qb;
   block.q_end = qe;
+  block.head_is_start = head_fixed;
+  block.tail_is_goal = tail_fixed;
   return block;
 }
 
@@ -608,6 +616,8 @@ Expected<Se3Block> solve_se3_with_retries(Context& ctx, const std::vector<Vector
     alt_ctx.point_margin = ctx.point_margin;
     alt_ctx.body_clearance = ctx.body_clearance;
     alt_ctx.end_clearance = ctx.end_clearance;
+    alt_ctx.fixed_head = ctx.fixed_head;
+    alt_ctx.fixed_tail = ctx.fixed_tail;
     auto retry = solve_se3(alt_ctx, qd, run_before, run_after, blocked);
     if (retry) {
       block = std::move(retry);
@@ -700,6 +710,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     search::MrDecision dec;
     std::vector<Vector3d> qd;  // HRS path, densified
     double run_before = 0, run_after = 0;
+    bool from_start = false, to_goal = false;  // the segment opens at the start / closes at the goal
     Expected<Se3Block> block = Status(ErrorCode::kInternal, "not solved");
     PlanResult scratch;  // the task's own timing and diagnostics (merged afterwards)
   };
@@ -714,6 +725,8 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     wctx.point_margin = ctx.point_margin;
     wctx.body_clearance = ctx.body_clearance;
     wctx.end_clearance = ctx.end_clearance;
+    wctx.fixed_head = w.from_start ? &start : nullptr;
+    wctx.fixed_tail = w.to_goal ? &goal : nullptr;
     w.block = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
   };
   const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -726,6 +739,8 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     w.rep.s = seg.s;
     w.rep.e = seg.e;
     w.mr = &impl_->for_segment(si, options_.search);
+    w.from_start = seg.from_start;
+    w.to_goal = seg.to_goal;
     Expected<search::MrDecision> dec = Status(ErrorCode::kInternal, "not searched");
     {
       // A search that exhausts its window may only lack room for the detour: grow the window
@@ -826,9 +841,18 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     PlanResult scratch;
   };
   std::vector<Chunk> r3(chunks.size());
+  // No R3 piece before a block that begins at the start state, or after one that ends at the goal.
+  auto chunk_empty = [&](std::size_t c) {
+    return (c == 0 && !blocks.empty() && blocks.front().head_is_start) ||
+           (c == blocks.size() && !blocks.empty() && blocks.back().tail_is_goal);
+  };
   auto solve_chunks = [&](const std::vector<std::size_t>& which) {
     internal::TaskPool r3_pool(std::min<int>(nthreads, static_cast<int>(which.size())) - 1);
     for (const std::size_t c : which) {
+      if (chunk_empty(c)) {
+        r3[c].traj = traj::Trajectory();
+        continue;
+      }
       r3[c].head = c == 0 ? start : blocks[c - 1].tail;
       r3[c].tail = c == blocks.size() ? goal : blocks[c].head;
       r3[c].scratch = PlanResult();
@@ -881,6 +905,8 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
             wctx.point_margin = ctx.point_margin;
             wctx.body_clearance = ctx.body_clearance;
             wctx.end_clearance = ctx.end_clearance;
+            wctx.fixed_head = w.from_start ? &start : nullptr;
+            wctx.fixed_tail = w.to_goal ? &goal : nullptr;
             again[k] = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
             const Se3Block& old_block = blocks[redo[k]];
             if (!again[k] || again[k]->q_begin != old_block.q_begin || again[k]->q_end != old_block.q_end) {
@@ -893,6 +919,8 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
               mctx.point_margin = ctx.point_margin;
               mctx.body_clearance = ctx.body_clearance;
               mctx.end_clearance = ctx.end_clearance;
+              mctx.fixed_head = w.from_start ? &start : nullptr;
+              mctx.fixed_tail = w.to_goal ? &goal : nullptr;
               again[k] = internal::solve_se3_with_retries(mctx, w.qd, w.run_before, w.run_after);
             }
           });
