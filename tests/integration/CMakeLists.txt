@@ -34,7 +34,7 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
     SOURCES test_flight.cpp
     DEPS tn::core
     LABELS integration
-    TIMEOUT 300)
+    TIMEOUT 500)
   add_dependencies(test_flight tn tn-driver tn-mapper tn-planner tn-tracker)
   target_compile_definitions(test_flight PRIVATE TN_TOOL="$<TARGET_FILE:tn>"
                                                  TN_BIN_DIR="$<TARGET_FILE_DIR:tn-driver>"

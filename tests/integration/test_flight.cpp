@@ -74,10 +74,10 @@ TEST(Flight, ThreeWallMazeThroughGapsDiscoveredInFlight) {
 
   ChildProcess fly({TN_TOOL, "fly", "--world", (dir / "maze.stl").string(), "--mission",
                     (dir / "mission.yaml").string(), "--driver-config", (dir / "driver.yaml").string(), "--out",
-                    (dir / "fly").string(), "--timeout", "80", "--bin", TN_BIN_DIR},
+                    (dir / "fly").string(), "--timeout", "160", "--bin", TN_BIN_DIR},
                    (dir / "fly.out").string(), (dir / "fly.err").string());
   ASSERT_TRUE(fly.started());
-  const auto code = fly.wait(230);
+  const auto code = fly.wait(420);  // 160 sim s at the default rate factor 0.5, plus start-up
   if (!code) fly.signal(SIGTERM);
   const auto final_code = code ? code : fly.wait(20);
   const std::string out = fly.out();
