@@ -42,6 +42,18 @@ struct Context {
   const traj::State* fixed_head = nullptr;
   const traj::State* fixed_tail = nullptr;
 
+  /// The same margins and fixed end states with other options and another result to fill (a retry
+  /// with changed settings, or a task on another thread with its own timing and diagnostics).
+  Context with(const PlannerOptions& o, PlanResult& r) const {
+    Context c{maps, vehicle, o, r};
+    c.body_clearance = body_clearance;
+    c.point_margin = point_margin;
+    c.end_clearance = end_clearance;
+    c.fixed_head = fixed_head;
+    c.fixed_tail = fixed_tail;
+    return c;
+  }
+
   /// True if a sphere of radius r + margin at p touches no obstacle point (and p is in bounds).
   bool sphere_free(const Vector3d& p) const {
     return maps.bounds.contains(p) && !maps.points.any_within(p, body_clearance);

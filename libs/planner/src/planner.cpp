@@ -131,8 +131,7 @@ Expected<traj::Trajectory> solve_r3(Context& ctx, const std::vector<Vector3d>& r
     StageTimer t(ctx.result.timing_s, "corridor");
     PlannerOptions o = ctx.opts;
     o.max_leg_m = max_leg;
-    Context leg_ctx{ctx.maps, ctx.vehicle, o, ctx.result};
-    leg_ctx.body_clearance = ctx.body_clearance;
+    Context leg_ctx = ctx.with(o, ctx.result);
     {
       StageTimer ts(ctx.result.timing_s, "shortcut");
       legs = shortcut(leg_ctx, path);
@@ -612,12 +611,7 @@ Expected<Se3Block> solve_se3_with_retries(Context& ctx, const std::vector<Vector
     }
     PlannerOptions alt = opts;
     if (!blocked) alt.min_line_seed_m = len;
-    Context alt_ctx{ctx.maps, ctx.vehicle, alt, ctx.result};
-    alt_ctx.point_margin = ctx.point_margin;
-    alt_ctx.body_clearance = ctx.body_clearance;
-    alt_ctx.end_clearance = ctx.end_clearance;
-    alt_ctx.fixed_head = ctx.fixed_head;
-    alt_ctx.fixed_tail = ctx.fixed_tail;
+    Context alt_ctx = ctx.with(alt, ctx.result);
     auto retry = solve_se3(alt_ctx, qd, run_before, run_after, blocked);
     if (retry) {
       block = std::move(retry);
@@ -721,10 +715,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
   // its own segment, so the plan does not depend on the thread count or timing.
   auto solve_block = [&](Work& w) {
     for (const char* key : {"line_seed", "corridor", "se3", "verify"}) w.scratch.timing_s[key] = 0.0;
-    Context wctx{maps, vehicle_, options_, w.scratch};
-    wctx.point_margin = ctx.point_margin;
-    wctx.body_clearance = ctx.body_clearance;
-    wctx.end_clearance = ctx.end_clearance;
+    Context wctx = ctx.with(options_, w.scratch);
     wctx.fixed_head = w.from_start ? &start : nullptr;
     wctx.fixed_tail = w.to_goal ? &goal : nullptr;
     w.block = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
@@ -861,10 +852,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
                  ") j (", r3[c].tail.j.transpose(), "), ", chunks[c].size(), " path points");
       r3_pool.push([&, c] {
         Chunk& ch = r3[c];
-        Context cctx{maps, vehicle_, options_, ch.scratch};
-        cctx.point_margin = ctx.point_margin;
-        cctx.body_clearance = ctx.body_clearance;
-        cctx.end_clearance = ctx.end_clearance;
+        Context cctx = ctx.with(options_, ch.scratch);
         ch.traj = solve_r3(cctx, chunks[c], ch.head, ch.tail);
       });
     }
@@ -901,10 +889,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
         for (std::size_t k = 0; k < redo.size(); ++k) {
           p.push([&, k] {
             Work& w = *block_work[redo[k]];
-            Context wctx{maps, vehicle_, stiff, w.scratch};
-            wctx.point_margin = ctx.point_margin;
-            wctx.body_clearance = ctx.body_clearance;
-            wctx.end_clearance = ctx.end_clearance;
+            Context wctx = ctx.with(stiff, w.scratch);
             wctx.fixed_head = w.from_start ? &start : nullptr;
             wctx.fixed_tail = w.to_goal ? &goal : nullptr;
             again[k] = internal::solve_se3_with_retries(wctx, w.qd, w.run_before, w.run_after);
@@ -915,12 +900,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
               for (double* wgt : {&mild.optim_se3.weight_free_end, &mild.optim_se3.weight_free_end_acc,
                                   &mild.optim_se3.weight_free_end_jerk})
                 *wgt *= 30.0;
-              Context mctx{maps, vehicle_, mild, w.scratch};
-              mctx.point_margin = ctx.point_margin;
-              mctx.body_clearance = ctx.body_clearance;
-              mctx.end_clearance = ctx.end_clearance;
-              mctx.fixed_head = w.from_start ? &start : nullptr;
-              mctx.fixed_tail = w.to_goal ? &goal : nullptr;
+              Context mctx = wctx.with(mild, w.scratch);
               again[k] = internal::solve_se3_with_retries(mctx, w.qd, w.run_before, w.run_after);
             }
           });
