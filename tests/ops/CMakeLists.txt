@@ -23,6 +23,8 @@ target_link_libraries(tn_ops_probe_msgs PUBLIC fastcdr fastrtps)
 target_compile_options(tn_ops_probe_msgs PRIVATE -w)
 tn_add_executable(ops_probe_pub SOURCES probe_pub.cpp DEPS tn::transport tn_ops_probe_msgs)
 
+tn_add_gtest(test_ops_file_watch SOURCES test_file_watch.cpp DEPS tn::core LABELS unit TIMEOUT 60)
+
 tn_add_gtest(test_ops_spy_unit SOURCES test_spy_unit.cpp DEPS tn::transport LABELS unit TIMEOUT 30)
 
 tn_add_gtest(test_ops_spy
