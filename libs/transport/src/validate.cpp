@@ -81,8 +81,12 @@ Status validate(const tn_msgs::Imu& msg, std::string_view topic) {
 
 Status validate(const tn_msgs::PointCloud& msg, std::string_view topic) {
   if (msg.header().frame_id().empty()) return InvalidArgument(topic, ": header.frame_id is empty");
-  if (msg.point_stride() < 3)
-    return InvalidArgument(topic, ": point_stride = ", msg.point_stride(), " (must be >= 3: x y z [intensity ...])");
+  if (msg.point_stride() < 3 || msg.point_stride() > 64)
+    return InvalidArgument(topic, ": point_stride = ", msg.point_stride(),
+                           " (must be in [3, 64]: x y z [intensity ...])");
+  if (msg.point_count() > kMaxCloudPoints)
+    return InvalidArgument(topic, ": point_count = ", msg.point_count(), " (oversized: at most ", kMaxCloudPoints,
+                           " points per cloud)");
   const std::uint64_t want = static_cast<std::uint64_t>(msg.point_count()) * msg.point_stride();
   if (msg.data().size() != want)
     return InvalidArgument(topic, ": data has ", msg.data().size(), " floats (point_count ", msg.point_count(),
@@ -100,6 +104,9 @@ Status validate(const tn_msgs::OccupancyMap& msg, std::string_view topic) {
 Status validate(const tn_msgs::Mission& msg, std::string_view topic) {
   TN_RETURN_IF_ERROR(check_frame(topic, msg.header(), "world"));
   if (msg.waypoints().empty()) return InvalidArgument(topic, ": waypoints is empty (a mission needs a goal)");
+  if (msg.waypoints().size() > kMaxMissionWaypoints)
+    return InvalidArgument(topic, ": waypoints has ", msg.waypoints().size(), " entries (oversized: at most ",
+                           kMaxMissionWaypoints, ")");
   for (std::size_t i = 0; i < msg.waypoints().size(); ++i)
     TN_RETURN_IF_ERROR(check_vec(topic, str("waypoints[", i, "]"), msg.waypoints()[i]));
   if (msg.has_speed_limit() && !(std::isfinite(msg.speed_limit_mps()) && msg.speed_limit_mps() > 0))
@@ -125,6 +132,68 @@ Status validate(const tn_msgs::SimClock& msg, std::string_view topic) {
   if (!(std::isfinite(msg.rate_factor()) && msg.rate_factor() >= 0))
     return InvalidArgument(topic, ": rate_factor = ", msg.rate_factor(), " (must be finite and >= 0)");
   return Status::Ok();
+}
+
+Status OdometryGate::check(const tn_msgs::Odometry& msg, std::string_view topic) {
+  TN_RETURN_IF_ERROR(validate(msg, topic));
+  const std::int64_t t = msg.header().stamp_ns();
+  const double x = msg.position().x(), y = msg.position().y(), z = msg.position().z();
+  const double vx = msg.linear_velocity().x(), vy = msg.linear_velocity().y(), vz = msg.linear_velocity().z();
+  std::lock_guard<std::mutex> lock(mu_);
+  Status verdict = Status::Ok();
+  const double speed = std::sqrt(vx * vx + vy * vy + vz * vz);
+  if (speed > opt_.max_speed_mps) {
+    ++jumps_;
+    verdict =
+        InvalidArgument(topic, ": linear_velocity has speed ", speed, " m/s (more than ", opt_.max_speed_mps, " m/s)");
+  } else if (have_) {
+    if (t == stamp_ && x == x_ && y == y_ && z == z_) {
+      return Status::Ok();  // an identical repeat (a paused clock, a re-sent sample): harmless
+    } else if (t <= stamp_) {
+      ++stale_;
+      verdict = InvalidArgument(topic, ": header.stamp_ns = ", t, " is not newer than the last accepted ", stamp_,
+                                " (a different sample with an old stamp: replayed or reordered)");
+    } else {
+      const double dt = static_cast<double>(t - stamp_) * 1e-9;
+      const double d = std::sqrt((x - x_) * (x - x_) + (y - y_) * (y - y_) + (z - z_) * (z - z_));
+      const double allowed = opt_.max_speed_mps * dt + opt_.slack_m;
+      if (d > allowed) {
+        ++jumps_;
+        verdict = InvalidArgument(topic, ": position jumped ", d, " m in ", dt, " s (at most ", allowed,
+                                  " m: max speed ", opt_.max_speed_mps, " m/s + ", opt_.slack_m, " m)");
+      }
+    }
+  }
+  if (!verdict.ok()) {
+    if (++streak_ < opt_.reanchor_after) return verdict;
+    ++reanchors_;  // the source really moved on (a reset): take this sample as the new reference
+  }
+  streak_ = 0;
+  have_ = true;
+  stamp_ = t;
+  x_ = x;
+  y_ = y;
+  z_ = z;
+  return Status::Ok();
+}
+
+void OdometryGate::reset() {
+  std::lock_guard<std::mutex> lock(mu_);
+  have_ = false;
+  streak_ = 0;
+}
+
+std::uint64_t OdometryGate::jumps() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return jumps_;
+}
+std::uint64_t OdometryGate::stale() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return stale_;
+}
+std::uint64_t OdometryGate::reanchors() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return reanchors_;
 }
 
 }  // namespace tn::transport
