@@ -1,4 +1,4 @@
 tn_add_library(planner
   SOURCES src/planner.cpp src/baselines.cpp src/options.cpp src/segments.cpp src/line_seed.cpp
-          src/receding.cpp
+          src/receding.cpp src/mission_check.cpp
   PUBLIC_DEPS tn::core tn::map tn::search tn::corridor tn::trajectory tn::optim tn::verify Threads::Threads)
