@@ -112,7 +112,8 @@ int main(int argc, char** argv) {
     have_clock = true;
   };
   tt::SubscriberOptions<tn_msgs::Odometry> oo;
-  oo.validator = [](const tn_msgs::Odometry& m) { return tt::validate(m); };
+  tt::OdometryGate odom_gate;  // NaN / jumps / old stamps: dropped and counted (invalid odom)
+  oo.validator = [&odom_gate](const tn_msgs::Odometry& m) { return odom_gate.check(m); };
   oo.on_sample = [&](const tn_msgs::Odometry& m, const tt::ReceiveInfo&) {
     tn::mapper::StampedPose sp;
     sp.stamp = m.header().stamp_ns();

@@ -10,6 +10,20 @@
 // per segment, reason) and tn/heartbeat. One planning thread does the work; it takes SCHED_FIFO
 // (realtime.priority, default 60, off by default) after the participant exists, and the Planner's
 // search threads, created from it, inherit that policy. Exit: 0 on SIGINT/SIGTERM, 1 runtime, 2 input.
+//
+// Live mission-file changes: the mission file (planner_node.yaml `mission:` or --mission) is watched
+// with inotify (tn::FileWatch: its directory, so write-and-rename editors, cp and mv work; 0.1 s
+// debounce). An edited file is loaded and checked (tn::planner::load_checked_mission: YAML, unknown
+// keys, limits, waypoints inside a known obstacle of the current map or outside `mission_bounds`)
+// and then replaces the running mission in this process; a bad edit is rejected with ONE log line
+// naming the file, line and field, and the running mission goes on untouched. Optional node keys
+// (not in the shipped planner_node.yaml; defaults in brackets): mission_watch [true],
+// mission_bounds {min: [x, y, z], max: [x, y, z]} [none].
+// After a restart (no committed plan) the first plan waits until the vehicle is at rest (odometry
+// speed below receding.stop_speed): it starts at rest where the vehicle is, and the tracker brings
+// the vehicle to rest on its own (it follows the last plan to its stop, or brakes).
+#include <unistd.h>
+
 #include <atomic>
 #include <cstdio>
 #include <limits>
@@ -20,9 +34,11 @@
 
 #include "args.hpp"
 #include "daemon_hooks.hpp"
+#include "tn/core/file_watch.hpp"
 #include "tn/core/log.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
+#include "tn/planner/mission_check.hpp"
 #include "tn/planner/receding.hpp"
 #include "tn/transport/map_msgs.hpp"
 #include "tn/transport/participant.hpp"
@@ -46,6 +62,8 @@ struct NodeConfig {
   std::string clock = "sim";
   double loop_rate_hz = 100;
   double heartbeat_period_s = 0.5;
+  bool mission_watch = true;
+  std::optional<tn::map::Aabb> mission_bounds;
   tn::planner::RecedingOptions receding;
   tn::RealtimeOptions realtime;
   tt::ParticipantOptions dds;
@@ -62,6 +80,18 @@ tn::Expected<NodeConfig> load_config(const std::string& path) {
   TN_RETURN_IF_ERROR(root->get("clock", c.clock, {"sim", "system"}));
   TN_RETURN_IF_ERROR(root->get("loop_rate", c.loop_rate_hz, tn::Range::Closed(1, 1000), "Hz"));
   TN_RETURN_IF_ERROR(root->get("heartbeat_period", c.heartbeat_period_s, tn::Range::OpenClosed(0, 10), "s"));
+  TN_RETURN_IF_ERROR(root->get("mission_watch", c.mission_watch));
+  if (root->has("mission_bounds")) {
+    auto b = root->child("mission_bounds");
+    if (!b) return b.status();
+    tn::map::Aabb box;
+    if (!b->has("min") || !b->has("max"))
+      return tn::InvalidArgument(b->where(), ": mission_bounds needs min: [x, y, z] and max: [x, y, z] (m)");
+    TN_RETURN_IF_ERROR(b->get("min", box.min, tn::Range::Closed(-1e6, 1e6), "m"));
+    TN_RETURN_IF_ERROR(b->get("max", box.max, tn::Range::Closed(-1e6, 1e6), "m"));
+    if (!box.valid()) return tn::InvalidArgument(b->where("max"), ": mission_bounds.max must be >= min on every axis");
+    c.mission_bounds = box;
+  }
   auto r = root->child("receding");
   if (!r) return r.status();
   TN_RETURN_IF_ERROR(c.receding.load(*r));
@@ -135,10 +165,19 @@ int main(int argc, char** argv) {
   if (!popt) return fail(2, popt.status());
   std::optional<tn::planner::Mission> file_mission;
   const std::string mission_path = resolve(args->get("mission", cfg->mission));
+  tn::planner::MissionCheckOptions check_opt;
+  check_opt.body_radius_m = vehicle->radius_m;
+  check_opt.bounds = cfg->mission_bounds;
   if (!mission_path.empty()) {
-    auto m = tn::planner::load_mission(mission_path);
+    auto m = tn::planner::load_checked_mission(mission_path, nullptr, check_opt);
     if (!m) return fail(2, m.status());
     file_mission = *m;
+  }
+  std::optional<tn::FileWatch> mission_watch;
+  if (!mission_path.empty() && cfg->mission_watch) {
+    auto w = tn::FileWatch::create(mission_path, 0.1);
+    if (!w) return fail(2, w.status());
+    mission_watch.emplace(std::move(*w));
   }
   // Check the options before any DDS entity exists.
   {
@@ -167,7 +206,8 @@ int main(int argc, char** argv) {
   tt::SubscriberOptions<tn_msgs::OccupancyMap> om;
   om.validator = [](const tn_msgs::OccupancyMap& m) { return tt::validate(m); };
   tt::SubscriberOptions<tn_msgs::Odometry> oo;
-  oo.validator = [](const tn_msgs::Odometry& m) { return tt::validate(m); };
+  tt::OdometryGate odom_gate;  // NaN / jumps / old stamps: dropped and counted (odom_invalid)
+  oo.validator = [&odom_gate](const tn_msgs::Odometry& m) { return odom_gate.check(m); };
   tt::SubscriberOptions<tn_msgs::Mission> ms;
   ms.validator = [](const tn_msgs::Mission& m) { return tt::validate(m); };
   auto sub_clock = tt::Subscriber<tn_msgs::SimClock>::create(*dp, tt::topics::kClock, oc);
@@ -186,6 +226,7 @@ int main(int argc, char** argv) {
   struct MapSlot {
     std::mutex mu;
     std::optional<tn::map::DualMap> map;
+    std::shared_ptr<const tn::map::OccupancySnapshot> snapshot;  // newest valid one (mission checks)
     std::uint64_t built = 0, bad = 0, replaced = 0;
     std::string last_error;
   } slot;
@@ -196,8 +237,11 @@ int main(int argc, char** argv) {
       auto snap = tt::from_msg(*m);
       tn::Expected<tn::map::DualMap> dm = snap ? tn::planner::planning_map(*snap, *vehicle, *popt, cfg->receding)
                                                : tn::Expected<tn::map::DualMap>(snap.status());
+      std::shared_ptr<const tn::map::OccupancySnapshot> keep;
+      if (snap && dm) keep = std::make_shared<const tn::map::OccupancySnapshot>(std::move(*snap));
       std::lock_guard<std::mutex> lock(slot.mu);
       if (dm) {
+        slot.snapshot = std::move(keep);
         if (slot.map) ++slot.replaced;
         slot.map = std::move(*dm);
         ++slot.built;
@@ -243,6 +287,13 @@ int main(int argc, char** argv) {
     bool goal_reported = false;
     std::string last_error;
     double map_ms = 0, check_ms = 0;
+    std::uint64_t file_changes = 0, file_rejected = 0;
+    bool have_odom = false, waiting_logged = false;
+    double odom_speed = 0;
+    if (mission_watch)
+      tn::log::info("tn-planner: pid ", ::getpid(), ", watching the mission file ", mission_path, " for changes");
+    else
+      tn::log::info("tn-planner: pid ", ::getpid());
     const double period = 1.0 / cfg->loop_rate_hz;
     tn::daemon::Watchdog watchdog;
     tn::daemon::notify("READY=1");
@@ -262,7 +313,36 @@ int main(int argc, char** argv) {
           tn::log::warn("tn-planner: ", s.message());
         }
       }
-      if (auto o = sub_odom->take_latest()) rp.set_vehicle_state(tt::to_state(*o), o->header().stamp_ns());
+      if (mission_watch && mission_watch->poll()) {
+        // The mission file changed: load, check against the newest map, apply, or reject with one line.
+        ++file_changes;
+        std::shared_ptr<const tn::map::OccupancySnapshot> snap;
+        {
+          std::lock_guard<std::mutex> lock(slot.mu);
+          snap = slot.snapshot;
+        }
+        auto m = tn::planner::load_checked_mission(mission_path, snap.get(), check_opt);
+        tn::Status s = m ? rp.set_mission(*m) : m.status();
+        if (s.ok()) {
+          mission_id = m->id;
+          goal_reported = false;
+          const Eigen::Vector3d& g = m->waypoints.back();
+          tn::log::info("tn-planner: mission file ", mission_path, " changed: applied mission '", m->name, "' (id ",
+                        m->id, ", ", m->waypoints.size(), " waypoints, goal (", g.x(), ", ", g.y(), ", ", g.z(),
+                        ")) in the running process");
+        } else {
+          ++file_rejected;
+          last_error = s.message();
+          tn::log::warn("tn-planner: mission file change rejected, the running mission '", rp.mission().name,
+                        "' goes on: ", s.message());
+        }
+      }
+      if (auto o = sub_odom->take_latest()) {
+        const tn::traj::State st = tt::to_state(*o);
+        rp.set_vehicle_state(st, o->header().stamp_ns());
+        have_odom = true;
+        odom_speed = st.v.norm();
+      }
       std::optional<tn::map::DualMap> fresh;
       {
         std::lock_guard<std::mutex> lock(slot.mu);
@@ -278,7 +358,15 @@ int main(int argc, char** argv) {
         check_ms = rp.last_safety_check_s() * 1e3;
         if (rp.committed_unsafe() && !was_unsafe) tn::log::warn("tn-planner: ", rp.unsafe_reason());
       }
-      tn::planner::RecedingOutcome out = rp.step(now);
+      // No committed plan (first start or a restart mid-flight): plan only once the vehicle is at rest,
+      // since the first plan starts at rest where the vehicle is.
+      const bool wait_for_rest = !rp.has_committed() && have_odom && odom_speed > cfg->receding.stop_speed_mps;
+      if (wait_for_rest && !waiting_logged)
+        tn::log::info("tn-planner: no committed plan and the vehicle moves at ", odom_speed,
+                      " m/s: waiting for it to come to rest before the first plan");
+      waiting_logged |= wait_for_rest;
+      tn::planner::RecedingOutcome out;
+      if (!wait_for_rest) out = rp.step(now);
       if (out.attempted) {
         const tn::TimeNs done = clock.now();
         if (out.ok && done > out.start_time_ns + late_tolerance) {
@@ -336,7 +424,9 @@ int main(int argc, char** argv) {
         const std::string detail =
             tn::str(to_string(rp.state()), " plans ", published, "/", rp.attempts(), " failures ", failures, " late ",
                     late, " maps ", maps, " bad_maps ", bad_maps, " map_ms ", map_ms, " check_ms ", check_ms,
-                    " waypoint ", rp.waypoint_index(), " latency_s ", rp.expected_latency_s(),
+                    " waypoint ", rp.waypoint_index(), " latency_s ", rp.expected_latency_s(), " mission_file ",
+                    file_changes - file_rejected, "/", file_changes, " odom_invalid ", sub_odom->stats().invalid,
+                    " map_invalid ", sub_map->stats().invalid, " mission_invalid ", sub_mission->stats().invalid,
                     last_error.empty() ? "" : " last: ", last_error.substr(0, 160));
         const auto state = !rp.has_map()                                       ? tn_msgs::NODE_STATE_STARTING
                            : rp.state() == tn::planner::RecedingState::kFailed ? tn_msgs::NODE_STATE_DEGRADED

@@ -186,7 +186,8 @@ int main(int argc, char** argv) {
   if (!hb_pub) return fail(1, hb_pub.status());
 
   Inbox in;
-  tn::ManualClock clock;  // the tn clock of this process: the sim clock in SITL
+  tt::OdometryGate odom_gate;  // NaN / jumps / old stamps on tn/odometry: dropped and counted (odom_invalid)
+  tn::ManualClock clock;       // the tn clock of this process: the sim clock in SITL
 
   tt::SubscriberOptions<tn_msgs::SimClock> clock_opt;
   clock_opt.validator = [](const tn_msgs::SimClock& m) { return tt::validate(m); };
@@ -195,6 +196,7 @@ int main(int argc, char** argv) {
       std::lock_guard<std::mutex> lock(in.mu);
       if (m.stamp_ns() + tn::kNsPerSec / 10 < in.clock_ns) {
         in.clock_restarted = true;  // a new simulation (driver restarted)
+        odom_gate.reset();          // its odometry starts over too
       } else if (m.stamp_ns() < in.clock_ns) {
         return;  // best effort may reorder: time never goes back
       }
@@ -206,7 +208,7 @@ int main(int argc, char** argv) {
     in.cv.notify_one();
   };
   tt::SubscriberOptions<tn_msgs::Odometry> odom_opt;
-  odom_opt.validator = [](const tn_msgs::Odometry& m) { return tt::validate(m, tt::topics::kOdometry); };
+  odom_opt.validator = [&odom_gate](const tn_msgs::Odometry& m) { return odom_gate.check(m, tt::topics::kOdometry); };
   odom_opt.on_sample = [&](const tn_msgs::Odometry& m, const tt::ReceiveInfo&) {
     std::lock_guard<std::mutex> lock(in.mu);
     in.odom.stamp = m.header().stamp_ns();
@@ -281,11 +283,12 @@ int main(int argc, char** argv) {
   auto send_heartbeat = [&](tn_msgs::NodeState state) {
     const auto& st = core->stats();
     std::snprintf(detail, sizeof(detail),
-                  "mode=%s plan=%llu traj_ok=%llu traj_invalid=%llu traj_rejected=%llu cycles=%llu",
+                  "mode=%s plan=%llu traj_ok=%llu traj_invalid=%llu traj_rejected=%llu cycles=%llu odom_invalid=%llu",
                   tc::to_string(core->output().mode), static_cast<unsigned long long>(core->output().plan_id),
                   static_cast<unsigned long long>(st.trajectories_accepted),
                   static_cast<unsigned long long>(traj_sub->stats().invalid),
-                  static_cast<unsigned long long>(st.trajectories_rejected), static_cast<unsigned long long>(st.steps));
+                  static_cast<unsigned long long>(st.trajectories_rejected), static_cast<unsigned long long>(st.steps),
+                  static_cast<unsigned long long>(odom_sub->stats().invalid));
     tt::fill_heartbeat(clock.now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
     notify("WATCHDOG=1");
