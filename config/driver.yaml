@@ -49,7 +49,9 @@ sim:
     range_noise: 0.02        # [m]
     extrinsic:
       translation: [0.0, 0.0, 0.05]  # [m] sensor origin in the body frame
-      rpy: [0.0, 0.0, 0.0]           # [deg]
+      rpy: [0.0, 15.0, 0.0]          # [deg] pitched 15 deg nose-down: the Mid-360's -7..52 deg band
+                                     # becomes -22..37 deg ahead, so a gap below the flight height
+                                     # stays in view on the approach (level, it leaves the view ~1 m out)
   imu:
     enabled: true
     rate: 200.0              # [Hz]

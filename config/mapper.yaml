@@ -10,7 +10,7 @@ occupancy:
 # T_body_sensor of the LiDAR: MUST equal the driver's `lidar.extrinsic` (sim) or the real mount.
 lidar_extrinsic:
   translation: [0.0, 0.0, 0.05]    # [m] sensor origin in the body frame FLU (driver: [0, 0, 0.05])
-  rpy: [0.0, 0.0, 0.0]             # [deg] sensor -> body roll, pitch, yaw (R = Rz Ry Rx)
+  rpy: [0.0, 15.0, 0.0]            # [deg] sensor -> body roll, pitch, yaw (R = Rz Ry Rx); driver: [0, 15, 0]
 odometry_buffer: 1.0     # [s] odometry history for interpolating the pose at a scan stamp
 max_odometry_gap: 0.05   # [s] bracketing odometry samples farther apart: the scan is dropped
 max_scan_wait: 0.2       # [s] a scan waits at most this (tn clock) for odometry past its stamp

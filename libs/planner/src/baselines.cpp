@@ -226,12 +226,13 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     finish(ctx, res.traj);
     if (ctx.result.ok) {
       ctx.result.reason.clear();
-      ctx.result.segments.push_back(SegmentReport{start.p, goal.p, "SE3", str(nlegs, " corridors, attempt ", a + 1)});
+      ctx.result.segments.push_back(
+          SegmentReport{start.p, goal.p, "SE3", str(nlegs, " corridors, attempt ", a + 1), {}});
       return;
     }
     why += str(why.empty() ? "" : "; ", "attempt ", a + 1, ": ", ctx.result.reason);
   }
-  ctx.result.segments.push_back(SegmentReport{start.p, goal.p, "failed", str(nlegs, " corridors")});
+  ctx.result.segments.push_back(SegmentReport{start.p, goal.p, "failed", str(nlegs, " corridors"), {}});
   fail(ctx, "Han baseline: SE(3) MINCO over the whole route: " + why);
 }
 

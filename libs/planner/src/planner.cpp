@@ -688,6 +688,13 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     traj::LqmtFeasibleOptions lo;
     lo.lqmt = options_.lqmt;
     auto piece = traj::lqmt_feasible(start, goal, lim, lo);
+    if (!piece && piece.status().code() == ErrorCode::kFailed) {
+      // No duration keeps one polynomial within every limit (e.g. a replan from a state with high
+      // acceleration and jerk: short pieces break a_max / j_max, long ones overshoot v_max). The
+      // global trajectory only guides the decomposition; the optimisers and the verifier enforce the
+      // limits: take the unconstrained LQMT piece.
+      piece = traj::lqmt(start, goal, options_.lqmt);
+    }
     if (!piece) return fail("global LQMT trajectory: " + piece.status().message());
     global.append(*piece);
     internal::SegmentOptions so;
@@ -762,6 +769,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       // The HRS path resampled at a quarter HRM cell, so that a thin wall's hole holds several
       // waypoints (the line seed needs at least two narrow ones).
       w.qd = internal::densify(w.dec.path, 0.25 * maps.hrm.resolution());
+      w.rep.hrs_path = w.dec.path;
       // Room for the neighbouring R3 pieces to reach / shed the block's speed: the global
       // trajectory's free stretch before and after this segment.
       const double from = si == 0 ? 0.0 : segments[si - 1].t_end;

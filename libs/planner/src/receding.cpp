@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <utility>
 
 #include "tn/core/log.hpp"
+#include "tn/map/pcd.hpp"
 #include "tn/verify/verify.hpp"
 
 namespace tn::planner {
@@ -94,6 +97,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("goal_lattice_step", goal_lattice_step_m, Range::Closed(0, 2), "m"));
   TN_RETURN_IF_ERROR(n.get("retreat_after", retreat_after, Range::Closed(0, 1000), ""));
   TN_RETURN_IF_ERROR(n.get("retreat", retreat_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("approach", approach_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("frontier_points", frontier_points));
@@ -184,6 +188,32 @@ traj::Trajectory trajectory_tail(const traj::Trajectory& traj, double t0) {
   }
   return out;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Failure dumps (debugging aid: $TN_RECEDING_DUMP=DIR writes every failed attempt's planning map
+// points as DIR/plan_<id>.pcd and its query as DIR/plan_<id>.yaml, for `tn plan` offline).
+
+namespace {
+void dump_failure(const map::DualMap& maps, const traj::State& start, const Eigen::Vector3d& goal,
+                  std::uint64_t plan_id, const std::string& reason) {
+  const char* dir = std::getenv("TN_RECEDING_DUMP");
+  if (dir == nullptr || *dir == '\0') return;
+  const std::string stem = str(dir, "/plan_", plan_id);
+  if (auto s = map::save_pcd(stem + ".pcd", maps.points.points()); !s.ok()) {
+    log::warn("receding: dump: ", s.message());
+    return;
+  }
+  std::ofstream y(stem + ".yaml");
+  auto v3 = [](const Eigen::Vector3d& v) { return str("[", v.x(), ", ", v.y(), ", ", v.z(), "]"); };
+  y.precision(17);
+  y << "# tn plan --map plan_" << plan_id << ".pcd --config <planner.yaml + these bounds>\n"
+    << "bounds: {min: " << v3(maps.bounds.min) << ", max: " << v3(maps.bounds.max) << "}\n"
+    << "start: {p: " << v3(start.p) << ", v: " << v3(start.v) << ", a: " << v3(start.a) << ", j: " << v3(start.j)
+    << "}\n"
+    << "goal: " << v3(goal) << "\n"
+    << "reason: \"" << reason.substr(0, 300) << "\"\n";
+}
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // RecedingPlanner
@@ -379,6 +409,25 @@ bool RecedingPlanner::admissible_goal(const Eigen::Vector3d& p) const {
   return !maps_->points.any_within(p, clearance);
 }
 
+std::optional<Eigen::Vector3d> RecedingPlanner::approach_point(const std::vector<Eigen::Vector3d>& path) const {
+  if (!maps_ || !(opt_.approach_m > 0) || path.size() < 2) return std::nullopt;
+  const double clear = plan_vehicle_.radius_m + planner_opt_.verify.safety_margin_m;
+  std::size_t k = 0;
+  while (k < path.size() && !maps_->points.any_within(path[k], clear)) ++k;
+  if (k == 0 || k == path.size()) return std::nullopt;
+  // Walk back from the narrow place; the first admissible point at least approach_m before it, else
+  // the admissible one farthest back if that is still half as far.
+  double along = 0;
+  std::optional<Eigen::Vector3d> best;
+  for (std::size_t i = k; i-- > 0;) {
+    along += (path[i + 1] - path[i]).norm();
+    if (!admissible_goal(path[i])) continue;
+    if (along >= opt_.approach_m) return path[i];
+    if (along >= 0.5 * opt_.approach_m) best = path[i];
+  }
+  return best;
+}
+
 Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& from, double reach_m) const {
   if (!maps_) return Error(ErrorCode::kFailed, "no map yet");
   if (!has_mission_) return Error(ErrorCode::kFailed, "no mission");
@@ -518,6 +567,16 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       }
     }
   }
+  bool to_approach = false;
+  if (!goal && approach_) {
+    // Lined up before the narrow place where the last plan failed: go there first (at rest), then
+    // plan through from there.
+    if ((out.start.p - *approach_).norm() >= opt_.min_goal_distance_m && admissible_goal(*approach_)) {
+      goal = *approach_;
+      to_approach = true;
+    }
+  }
+  approach_.reset();
   if (!goal) goal = local_goal(out.start.p, reach);
   if (!goal) return fail(goal.status().message());
   out.goal = traj::State{};
@@ -535,7 +594,22 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     return out;
   }
   out.result = planner_->plan(*maps_, out.start, out.goal);
-  if (!out.result.ok) return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason);
+  if (!out.result.ok) {
+    dump_failure(*maps_, out.start, out.goal.p, out.plan_id, out.result.reason);
+    // A narrow place's SE(3) sub-problem failed: next, line up before it (once per narrow place: not
+    // after a failed plan to the approach point, nor when already there).
+    if (!to_approach)
+      for (const SegmentReport& seg : out.result.segments) {
+        if (seg.hrs_path.empty() || seg.decision == "SE3" || seg.decision == "R3") continue;
+        if (auto a = approach_point(seg.hrs_path); a && (*a - out.start.p).norm() >= opt_.min_goal_distance_m + 0.2) {
+          approach_ = *a;
+          log::info("receding: SE(3) failed in a narrow place; next goal: (", a->transpose(), "), up to ",
+                    opt_.approach_m, " m before it on the HRS path");
+        }
+        break;
+      }
+    return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason);
+  }
   out.ok = true;
   out.traj = out.result.traj;
   prev_ = Committed{committed_,      committed_start_ns_, committed_id_,        committed_goal_,

@@ -101,6 +101,11 @@ struct RecedingOptions {
   /// `retreat_m` back, away from the waypoint (in known free space). [-], [0, 1000]; 0 = never.
   int retreat_after = 0;
   double retreat_m = 1.0;  ///< [m], [0, 10].
+  /// When a plan fails in a narrow place's SE(3) sub-problem, the next local goal is the point this
+  /// far before that place along its HRS path (admissible, at rest): the plan after it starts lined
+  /// up with the gap, with a straight run-up, instead of from wherever the vehicle stopped (often
+  /// off to the side or below the gap, where SE(3) from rest rarely converges). [m], [0, 10]; 0 = off.
+  double approach_m = 0.0;
   /// While the committed plan still has SE(3) pieces (a narrow place) ahead, no distance / age
   /// replans (unsafe, waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
@@ -115,7 +120,8 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, hold_through_gaps, stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// retreat [m], retreat_after, approach [m], hold_through_gaps, stop_speed [m/s], frontier_points,
+  /// verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -183,6 +189,9 @@ class RecedingPlanner {
   Expected<Eigen::Vector3d> local_goal(const Eigen::Vector3d& from, double reach_m) const;
   /// The body sphere at p lies in known free space of the current map (see the header comment).
   bool admissible_goal(const Eigen::Vector3d& p) const;
+  /// The admissible point about `approach_m` before the first place of `path` where the sphere (r +
+  /// verifier margin) does not fit, walking back along it; none if there is no such place or point.
+  std::optional<Eigen::Vector3d> approach_point(const std::vector<Eigen::Vector3d>& path) const;
   /// The committed trajectory's state at tn time t (its end state past the end, rest before start).
   std::optional<traj::State> committed_state(TimeNs t) const;
 
@@ -247,6 +256,7 @@ class RecedingPlanner {
   TimeNs last_failure_ns_ = 0;
   double reach_scale_ = 1.0;
   int fail_streak_ = 0;
+  std::optional<Eigen::Vector3d> approach_;  // next local goal: lined up before a narrow place
   double latency_ema_s_ = -1.0;
   std::uint64_t attempts_ = 0, successes_ = 0;
   RecedingState state_ = RecedingState::kIdle;
