@@ -295,6 +295,16 @@ Expected<Participant> Participant::create(const ParticipantOptions& options) {
     return Error(ErrorCode::kNotFound, "DDS profile file '", *file, "': participant profile '", kParticipantProfile,
                  "' unusable: ", return_code_text(rc()));
   if (!options.name.empty()) qos.name(options.name);
+  // $TN_DDS_PARTICIPANT_ID: a fixed participant id (its ports) instead of the first free one. `tn fly`
+  // gives a restarted daemon a fresh one, so it does not reuse the shared-memory ports of the
+  // instance that was killed (peers keep those marked as dead for a while).
+  if (const char* pid_env = std::getenv("TN_DDS_PARTICIPANT_ID"); pid_env && *pid_env) {
+    char* end = nullptr;
+    const long id = std::strtol(pid_env, &end, 10);
+    if (!end || *end != '\0' || id < 0 || id > 119)
+      return InvalidArgument("$TN_DDS_PARTICIPANT_ID = '", pid_env, "' is not a participant id in [0, 119]");
+    qos.wire_protocol().participant_id = static_cast<std::int32_t>(id);
+  }
 
   auto impl = std::make_shared<Impl>();
   impl->domain_id = *domain;
