@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,11 +14,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -28,6 +34,7 @@
 #include "tn/core/clock.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/world.hpp"
+#include "tn/transport/map_msgs.hpp"
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
 #include "tn/transport/sensor_msgs.hpp"
@@ -69,7 +76,23 @@ constexpr const char* kHelp =
     "  --planner-config F      daemon configs (defaults: config/*.yaml of the repository)\n"
     "  --bin DIR               where the daemons are (default: next to this tn)\n"
     "  --domain N              DDS domain (default $TN_DDS_DOMAIN, else 100 + pid % 100)\n"
+    "  --fault SPEC[,SPEC...]  inject faults (below); a daemon killed by a fault is restarted\n"
     "  --quiet                 no progress lines\n"
+    "\n"
+    "faults: ACTION:DAEMON@T[+D][xN/P]  at sim time T [s] after the flight started (the tracker's\n"
+    "first command), N times (default 1); a repetition comes P sim s (default 2) after the daemon\n"
+    "was back from the previous one (its heartbeat; a killed planner: its first plan). ACTION:\n"
+    "  kill   SIGKILL, restart the same command line D wall s later (default 0.2)\n"
+    "  term   SIGTERM, restart D wall s after it exited\n"
+    "  stall  SIGUSR2: the daemon's main loop blocks once for $TN_DEBUG_STALL_S s (debug hook)\n"
+    "e.g. --fault kill:tn-planner@2x10/1.5,stall:tn-mapper@4. summary.json then has \"faults\"\n"
+    "(per injection: sim time, vehicle speed, when the daemon was back, the tracker modes seen\n"
+    "meanwhile), \"pids\", \"restarts\" and each daemon's last heartbeat detail before it stopped (its\n"
+    "counters, e.g. invalid samples dropped). Every published plan\n"
+    "is checked against the newest maps on tn/map: \"plan_samples_unseen\" counts plan samples (every\n"
+    "0.05 s) in cells unknown in each of the last 5 maps, \"plan_samples_occupied\" those in occupied\n"
+    "cells of the newest map. Before stopping, the /dev/shm/fastrtps_* files each daemon owns (those\n"
+    "it holds a lock on) are listed in \"shm_files\": a clean SIGTERM exit removes them all.\n"
     "\n"
     "exit codes: 0 goal reached without contact, 1 not reached / contact / a daemon failed, 2 bad input\n";
 
@@ -79,24 +102,39 @@ int bad(const std::string& msg) {
 }
 
 std::atomic<int> g_signal{0};
-void on_signal(int sig) { g_signal = sig; }
+std::atomic<int> g_signal_pid{0};
+void on_signal(int sig, siginfo_t* info, void*) {
+  g_signal = sig;
+  g_signal_pid = info ? info->si_pid : 0;
+}
 
 class Daemon {
  public:
-  Daemon(std::string name, const std::vector<std::string>& args, const std::string& log_path) : name_(std::move(name)) {
-    std::vector<char*> argv;
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
+  Daemon(std::string name, const std::vector<std::string>& args, const std::string& log_path)
+      : name_(std::move(name)), args_(args), log_path_(log_path) {
+    spawn(O_TRUNC);
   }
   ~Daemon() { stop(0.5); }
   const std::string& name() const { return name_; }
   bool started() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
+  const std::vector<pid_t>& pids() const { return pids_; }
+  /// Starts the same command line again (the log is appended to); the previous one must have exited.
+  /// `participant_id` (>= 0): $TN_DDS_PARTICIPANT_ID for the new instance (fresh DDS ports).
+  bool restart(int participant_id = -1) {
+    if (pid_ > 0 && !poll()) return false;
+    {
+      std::ofstream log(log_path_, std::ios::app);
+      log << "=== tn fly: restarting " << name_ << " (start " << pids_.size() + 1 << ") ===\n";
+    }
+    code_.reset();
+    participant_id_ = participant_id;
+    spawn(O_APPEND);
+    return started();
+  }
+  void signal(int sig) {
+    if (pid_ > 0 && !poll()) ::kill(pid_, sig);
+  }
   std::optional<int> poll() {
     if (!code_ && pid_ > 0) {
       int st = 0;
@@ -122,10 +160,138 @@ class Daemon {
   }
 
  private:
+  void spawn(int mode) {
+    std::vector<char*> argv;
+    for (const auto& a : args_) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log_path_.c_str(), O_WRONLY | O_CREAT | mode, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    std::vector<std::string> env_store;
+    for (char** e = environ; *e; ++e)
+      if (std::strncmp(*e, "TN_DDS_PARTICIPANT_ID=", 22) != 0) env_store.emplace_back(*e);
+    if (participant_id_ >= 0) env_store.push_back("TN_DDS_PARTICIPANT_ID=" + std::to_string(participant_id_));
+    std::vector<char*> envp;
+    for (auto& e : env_store) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), envp.data()) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&fa);
+    if (pid_ > 0) pids_.push_back(pid_);
+  }
+
   std::string name_;
+  std::vector<std::string> args_;
+  std::string log_path_;
   pid_t pid_ = -1;
+  int participant_id_ = -1;
+  std::vector<pid_t> pids_;
   std::optional<int> code_;
 };
+
+/// One entry of --fault.
+struct FaultSpec {
+  std::string action, daemon;
+  double t_s = 0, restart_delay_s = 0.2, period_s = 2.0;
+  int count = 1;
+};
+
+tn::Expected<std::vector<FaultSpec>> parse_faults(const std::string& text) {
+  std::vector<FaultSpec> out;
+  static const std::regex re(
+      R"(^(kill|term|stall):(tn-driver|tn-mapper|tn-planner|tn-tracker)@([0-9.]+)(\+([0-9.]+))?(x([0-9]+)(/([0-9.]+))?)?$)");
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::smatch m;
+    if (!std::regex_match(item, m, re))
+      return tn::InvalidArgument("--fault '", item,
+                                 "' is not ACTION:DAEMON@T[+D][xN/P] (ACTION kill|term|stall, DAEMON tn-driver|"
+                                 "tn-mapper|tn-planner|tn-tracker, e.g. kill:tn-planner@2x10/1.5)");
+    FaultSpec f;
+    f.action = m[1];
+    f.daemon = m[2];
+    f.t_s = std::stod(m[3]);
+    if (m[5].matched) f.restart_delay_s = std::stod(m[5]);
+    if (m[7].matched) f.count = std::stoi(m[7]);
+    if (m[9].matched) f.period_s = std::stod(m[9]);
+    if (f.count < 1 || f.count > 1000) return tn::InvalidArgument("--fault '", item, "': count must be in [1, 1000]");
+    if (f.restart_delay_s > 60) return tn::InvalidArgument("--fault '", item, "': restart delay must be <= 60 s");
+    if (f.daemon == "tn-driver" && f.action != "stall")
+      return tn::InvalidArgument("--fault '", item, "': the driver is the simulation; only stall applies to it");
+    out.push_back(f);
+  }
+  if (out.empty()) return tn::InvalidArgument("--fault is empty");
+  return out;
+}
+
+/// What happened to one injection.
+struct FaultEvent {
+  std::string action, daemon;
+  int index = 0;                        // repetition 1..N
+  double t_s = -1;                      // sim time of the injection (since the flight started)
+  double speed_mps = 0;                 // vehicle speed then
+  double exited_wall_s = -1;            // the daemon was seen gone (kill/term)
+  double restarted_s = -1;              // sim time it was started again
+  double back_s = -1;                   // sim time it was back (heartbeat; planner: first plan)
+  std::set<std::string> tracker_modes;  // tracker modes seen between the injection and back
+  std::size_t plans_while_down = 0;
+  int exit_code = -1;
+};
+
+std::string json_escape(const std::string& in) {
+  std::string o;
+  for (char c : in) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      o += ' ';
+    } else {
+      o += c;
+    }
+  }
+  return o;
+}
+
+/// The /dev/shm/fastrtps_* files a process owns: Fast DDS holds an flock on each of its own
+/// segments' `<segment>_el` files (and its port lock files) while it lives, so they are the files
+/// /proc/locks lists for that pid; the segment is the lock file's name without `_el`.
+std::set<std::string> shm_files_of(pid_t pid) {
+  std::set<std::string> inodes;  // "major:minor:inode" as /proc/locks writes them (hex dev)
+  {
+    std::ifstream in("/proc/locks");
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream ls(line);
+      std::vector<std::string> f;
+      for (std::string w; ls >> w;) f.push_back(w);
+      // "1: FLOCK  ADVISORY  WRITE 1234 00:1a:5678 0 EOF" (a "->" waiter line has one more field)
+      std::size_t k = 1;
+      if (f.size() > k && f[k] == "->") ++k;
+      if (f.size() < k + 5 || f[k + 3] != std::to_string(pid)) continue;
+      const std::string& dev_ino = f[k + 4];
+      const auto c = dev_ino.rfind(':');
+      if (c == std::string::npos) continue;
+      inodes.insert(dev_ino.substr(c + 1));
+    }
+  }
+  std::set<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/dev/shm", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("fastrtps_", 0) != 0) continue;
+    struct stat st {};
+    if (::stat(e.path().c_str(), &st) != 0) continue;
+    if (!inodes.count(std::to_string(st.st_ino))) continue;
+    out.insert(e.path().string());
+    if (name.size() > 3 && name.compare(name.size() - 3, 3, "_el") == 0) {
+      const fs::path seg = e.path().parent_path() / name.substr(0, name.size() - 3);
+      if (fs::exists(seg, ec)) out.insert(seg.string());
+    }
+  }
+  return out;
+}
 
 struct Plan {
   std::uint64_t id = 0;
@@ -163,6 +329,11 @@ struct Record {
   std::size_t first_wall_points = 0;
   std::vector<std::pair<tn::TimeNs, std::vector<float>>> pending_clouds;
   std::map<tn::TimeNs, std::size_t> truth_by_stamp;
+  std::map<std::string, std::uint64_t> hb_count;
+  std::deque<std::shared_ptr<const tn::map::OccupancySnapshot>> maps;  // newest last, at most 5
+  std::uint64_t maps_received = 0, plan_samples = 0, plan_samples_unseen = 0, plan_samples_occupied = 0,
+                plan_samples_outside = 0, plans_unseen = 0;
+  tn::TimeNs last_map_ns = 0, map_gap_max_ns = 0;  // longest sim time without a map on tn/map
 };
 
 double median(std::vector<double> v) {
@@ -199,7 +370,7 @@ int run_fly(int argc, char** argv) {
   auto args = tn::cli::Args::parse(
       argc, argv,
       {"world", "world-info", "mission", "start", "out", "rate-factor", "timeout", "gap-band", "driver-config",
-       "mapper-config", "tracker-config", "planner-node-config", "planner-config", "bin", "domain"},
+       "mapper-config", "tracker-config", "planner-node-config", "planner-config", "bin", "domain", "fault"},
       {"help", "quiet"});
   if (!args) return bad(args.status().message());
   if (args->has("help")) {
@@ -218,6 +389,12 @@ int run_fly(int argc, char** argv) {
   auto band = args->number("gap-band", 0.5);
   if (!band) return bad(band.status().message());
   if (!(*timeout > 0) || !(*band > 0)) return bad("--timeout and --gap-band must be > 0");
+  std::vector<FaultSpec> faults;
+  if (args->has("fault")) {
+    auto f = parse_faults(args->get("fault"));
+    if (!f) return bad(f.status().message());
+    faults = *f;
+  }
 
   std::optional<tn::map::WorldInfo> info;
   {
@@ -350,7 +527,48 @@ int run_fly(int argc, char** argv) {
     auto tr = tt::from_msg(m, &meta);
     if (!tr) return;
     std::lock_guard<std::mutex> lock(rec.mu);
+    // Against the newest maps: samples in space none of the last maps knows, or in occupied cells.
+    if (!rec.maps.empty()) {
+      bool unseen_plan = false;
+      for (double s = 0;; s += 0.05) {
+        const double ss = std::min(s, tr->duration());
+        const Eigen::Vector3d q = tr->position(ss);
+        ++rec.plan_samples;
+        bool inside_any = false, known_any = false;
+        for (const auto& mp : rec.maps) {
+          const Eigen::Vector3d rel = (q - mp->origin) / mp->resolution_m;
+          const Eigen::Vector3i c(static_cast<int>(std::floor(rel.x())), static_cast<int>(std::floor(rel.y())),
+                                  static_cast<int>(std::floor(rel.z())));
+          if ((c.array() < 0).any() || (c.array() >= mp->dims.array()).any()) continue;
+          inside_any = true;
+          const auto st = mp->state(c);
+          known_any |= st != tn::map::CellState::kUnknown;
+          if (mp == rec.maps.back() && st == tn::map::CellState::kOccupied) ++rec.plan_samples_occupied;
+        }
+        if (!inside_any)
+          ++rec.plan_samples_outside;
+        else if (!known_any) {
+          ++rec.plan_samples_unseen;
+          unseen_plan = true;
+        }
+        if (ss >= tr->duration()) break;
+      }
+      rec.plans_unseen += unseen_plan;
+    }
     rec.plans.push_back({meta.plan_id, rec.now, meta.start_time_ns, std::move(*tr)});
+  };
+  tt::SubscriberOptions<tn_msgs::OccupancyMap> omap;
+  omap.on_sample = [&](const tn_msgs::OccupancyMap& m, const tt::ReceiveInfo&) {
+    auto snap = tt::from_msg(m);
+    if (!snap) return;
+    auto keep = std::make_shared<const tn::map::OccupancySnapshot>(std::move(*snap));
+    std::lock_guard<std::mutex> lock(rec.mu);
+    rec.maps.push_back(std::move(keep));
+    while (rec.maps.size() > 5) rec.maps.pop_front();
+    if (rec.maps_received > 0 && rec.running)
+      rec.map_gap_max_ns = std::max(rec.map_gap_max_ns, rec.now - rec.last_map_ns);
+    rec.last_map_ns = rec.now;
+    ++rec.maps_received;
   };
   tt::SubscriberOptions<tn_msgs::PlannerStatus> ost;
   ost.on_sample = [&](const tn_msgs::PlannerStatus& m, const tt::ReceiveInfo&) {
@@ -378,8 +596,10 @@ int run_fly(int argc, char** argv) {
   tt::SubscriberOptions<tn_msgs::Heartbeat> ohb;
   ohb.on_sample = [&](const tn_msgs::Heartbeat& m, const tt::ReceiveInfo&) {
     std::lock_guard<std::mutex> lock(rec.mu);
-    rec.hb_detail[m.node_name()] = m.detail();
+    // The last detail before the daemon's "stopping" heartbeat (its counters, in the summary).
+    if (m.state() != tn_msgs::NODE_STATE_STOPPING) rec.hb_detail[m.node_name()] = m.detail();
     rec.hb_state[m.node_name()] = static_cast<int>(m.state());
+    ++rec.hb_count[m.node_name()];
   };
   auto s_clock = tt::Subscriber<tn_msgs::SimClock>::create(*dp, tt::topics::kClock, oc);
   auto s_truth = tt::Subscriber<tn_msgs::Odometry>::create(*dp, tt::topics::kGroundTruth, og);
@@ -387,12 +607,14 @@ int run_fly(int argc, char** argv) {
   auto s_traj = tt::Subscriber<tn_msgs::Trajectory>::create(*dp, tt::topics::kTrajectory, otr);
   auto s_status = tt::Subscriber<tn_msgs::PlannerStatus>::create(*dp, tt::topics::kPlannerStatus, ost);
   auto s_hb = tt::Subscriber<tn_msgs::Heartbeat>::create(*dp, tt::topics::kHeartbeat, ohb);
-  for (const tn::Status* s :
-       {&s_clock.status(), &s_truth.status(), &s_cloud.status(), &s_traj.status(), &s_status.status(), &s_hb.status()})
+  auto s_map = tt::Subscriber<tn_msgs::OccupancyMap>::create(*dp, tt::topics::kMap, omap);
+  for (const tn::Status* s : {&s_clock.status(), &s_truth.status(), &s_cloud.status(), &s_traj.status(),
+                              &s_status.status(), &s_hb.status(), &s_map.status()})
     if (!s->ok()) return bad(s->message());
 
   struct sigaction sa {};
-  sa.sa_handler = on_signal;
+  sa.sa_sigaction = on_signal;
+  sa.sa_flags = SA_SIGINFO;
   sigemptyset(&sa.sa_mask);
   ::sigaction(SIGINT, &sa, nullptr);
   ::sigaction(SIGTERM, &sa, nullptr);
@@ -443,17 +665,134 @@ int run_fly(int argc, char** argv) {
 
   double last_print = -1e9;
   tn::TimeNs t_begin = -1;
+  // Fault injection state, one per --fault entry.
+  struct FaultRun {
+    FaultSpec spec;
+    int done = 0;
+    double last_fire = -1e18, last_back = -1e18;
+    int phase = 0;  // 0 idle, 1 waiting for the exit, 2 waiting to restart, 3 waiting until it is back
+    double exit_wall = 0;
+    std::uint64_t hb_at_restart = 0;
+    std::size_t plans_at_fire = 0, plans_at_restart = 0;
+    std::size_t event = 0;
+  };
+  std::vector<FaultRun> runs;
+  for (const auto& f : faults) runs.push_back({f});
+  std::vector<FaultEvent> events;
+  int restarts_total = 0;
+  std::set<std::string> shm_files_killed;  // owned by instances SIGKILLed here (left behind: expected)  // restarted
+                                           // daemons get DDS participant ids 30, 31, ... (fresh ports)
+  auto daemon_of = [&](const std::string& name) -> Daemon* {
+    for (auto& d : daemons)
+      if (d->name() == name) return d.get();
+    return nullptr;
+  };
+  auto expected_down = [&](const Daemon* d) {
+    for (const auto& r : runs)
+      if (r.spec.daemon == d->name() && (r.phase == 1 || r.phase == 2)) return true;
+    return false;
+  };
   while (ok && why_stop.empty()) {
     if (g_signal) {
-      why_stop = tn::str("signal ", g_signal.load());
+      why_stop = tn::str("signal ", g_signal.load(), " from pid ", g_signal_pid.load());
       break;
     }
     for (auto& d : daemons)
-      if (auto c = d->poll()) {
+      if (expected_down(d.get())) {
+        continue;
+      } else if (auto c = d->poll()) {
         why_stop = tn::str(d->name(), " exited with ", *c);
         break;
       }
     if (!why_stop.empty()) break;
+    if (!runs.empty()) {
+      double t = -1, speed = 0;
+      std::size_t nplans_now = 0;
+      std::string tracker_mode;
+      std::map<std::string, std::uint64_t> hbc;
+      {
+        std::lock_guard<std::mutex> lock(rec.mu);
+        if (t_begin >= 0) t = tn::ns_to_s(rec.now - t_begin);
+        if (!rec.truth.empty()) speed = rec.truth.back().v.norm();
+        nplans_now = rec.plans.size();
+        hbc = rec.hb_count;
+        const std::string& td = rec.hb_detail["tn-tracker"];
+        if (const auto k = td.find("mode="); k != std::string::npos)
+          tracker_mode = td.substr(k + 5, td.find(' ', k) - k - 5);
+      }
+      for (FaultRun& r : runs) {
+        if (t < 0) break;
+        Daemon* d = daemon_of(r.spec.daemon);
+        if (!d) continue;
+        if (r.phase == 0) {
+          if (r.done >= r.spec.count || t < std::max(r.spec.t_s, r.last_back + r.spec.period_s)) continue;
+          FaultEvent ev;
+          ev.action = r.spec.action;
+          ev.daemon = r.spec.daemon;
+          ev.index = ++r.done;
+          ev.t_s = t;
+          ev.speed_mps = speed;
+          r.last_fire = t;
+          r.plans_at_fire = nplans_now;
+          r.event = events.size();
+          if (!tracker_mode.empty()) ev.tracker_modes.insert(tracker_mode);
+          events.push_back(ev);
+          if (!quiet)
+            std::printf("fly: fault %s %s #%d at sim %.2f s (speed %.2f m/s)\n", ev.action.c_str(), ev.daemon.c_str(),
+                        ev.index, t, speed);
+          if (r.spec.action == "stall") {
+            d->signal(SIGUSR2);
+            r.hb_at_restart = hbc[r.spec.daemon];
+            r.phase = 3;
+            // The stall blocks the loop; "back" is the first heartbeat after one more than now.
+          } else {
+            if (r.spec.action == "kill")
+              for (const auto& f : shm_files_of(d->pid())) shm_files_killed.insert(f);
+            d->signal(r.spec.action == "kill" ? SIGKILL : SIGTERM);
+            r.exit_wall = wall_s();
+            r.phase = 1;
+          }
+          continue;
+        }
+        FaultEvent& ev = events[r.event];
+        if (!tracker_mode.empty()) ev.tracker_modes.insert(tracker_mode);
+        if (r.phase == 1) {
+          if (auto c = d->poll()) {
+            ev.exit_code = *c;
+            ev.exited_wall_s = wall_s();
+            r.exit_wall = wall_s();
+            r.phase = 2;
+          } else if (wall_s() - r.exit_wall > 5.0) {
+            d->signal(SIGKILL);  // SIGTERM not honoured within 5 s
+          }
+        } else if (r.phase == 2) {
+          if (wall_s() >= r.exit_wall + r.spec.restart_delay_s) {
+            ev.plans_while_down = nplans_now - r.plans_at_fire;
+            if (!d->restart(30 + (restarts_total++ % 60))) {
+              why_stop = "cannot restart " + d->name();
+              break;
+            }
+            ev.restarted_s = t;
+            r.hb_at_restart = hbc[r.spec.daemon];
+            r.plans_at_restart = nplans_now;
+            r.phase = 3;
+          }
+        } else if (r.phase == 3) {
+          const bool back = r.spec.daemon == "tn-planner" && r.spec.action != "stall"
+                                ? nplans_now > r.plans_at_restart
+                                : hbc[r.spec.daemon] > r.hb_at_restart + (r.spec.action == "stall" ? 1 : 0);
+          if (back) {
+            ev.back_s = t;
+            r.last_back = t;
+            r.phase = 0;
+            if (!quiet)
+              std::printf("fly: fault %s %s #%d: back at sim %.2f s (%.2f s after the injection)\n", ev.action.c_str(),
+                          ev.daemon.c_str(), ev.index, t, t - ev.t_s);
+          }
+        }
+      }
+      if (!why_stop.empty()) break;
+    }
     tn::TimeNs now;
     bool reached;
     std::size_t nplans, nstatus;
@@ -491,6 +830,11 @@ int run_fly(int argc, char** argv) {
   }
   // Let the vehicle settle a moment after the goal so the end of the flight is recorded.
   if (why_stop == "goal reached") std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The shared-memory files each running daemon owns (its DDS segments and their lock files).
+  std::set<std::string> shm_files;
+  for (auto& d : daemons)
+    if (d->started() && !d->poll())
+      for (const auto& f : shm_files_of(d->pid())) shm_files.insert(f);
   std::map<std::string, int> codes;
   for (auto it = daemons.rbegin(); it != daemons.rend(); ++it) codes[(*it)->name()] = (*it)->stop(5.0);
   if (!quiet) std::printf("fly: stopped: %s\n", why_stop.c_str());
@@ -604,13 +948,68 @@ int run_fly(int argc, char** argv) {
      << ", \"first_wall_points\": " << rec.first_wall_points
      << ", \"start_wall_distance_m\": " << num(first_wall_dist, 3)
      << ", \"sim_time_s\": " << num(tn::ns_to_s(rec.now), 2) << ", \"wall_time_s\": " << num(wall_s(), 1)
-     << ", \"stop\": \"" << why_stop << "\", \"exit_codes\": {";
+     << ", \"stop\": \"" << json_escape(why_stop) << "\", \"exit_codes\": {";
   bool first = true;
   for (const auto& [n, c] : codes) {
     js << (first ? "" : ", ") << '"' << n << "\": " << c;
     first = false;
   }
-  js << "}}";
+  js << "}";
+  const Eigen::Vector3d final_p = rec.truth.empty() ? Eigen::Vector3d::Constant(std::nan("")) : rec.truth.back().p;
+  js << ", \"final_position\": [" << num(final_p.x(), 3) << ", " << num(final_p.y(), 3) << ", " << num(final_p.z(), 3)
+     << "], \"maps_received\": " << rec.maps_received
+     << ", \"map_gap_max_s\": " << num(tn::ns_to_s(rec.map_gap_max_ns), 3) << ", \"plan_samples\": " << rec.plan_samples
+     << ", \"plan_samples_unseen\": " << rec.plan_samples_unseen << ", \"plans_unseen\": " << rec.plans_unseen
+     << ", \"plan_samples_occupied\": " << rec.plan_samples_occupied
+     << ", \"plan_samples_outside_map\": " << rec.plan_samples_outside << ", \"pids\": {";
+  first = true;
+  for (const auto& d : daemons) {
+    js << (first ? "" : ", ") << '"' << d->name() << "\": [";
+    for (std::size_t i = 0; i < d->pids().size(); ++i) js << (i ? ", " : "") << d->pids()[i];
+    js << "]";
+    first = false;
+  }
+  js << "}, \"restarts\": {";
+  first = true;
+  for (const auto& d : daemons) {
+    js << (first ? "" : ", ") << '"' << d->name() << "\": " << (d->pids().empty() ? 0 : d->pids().size() - 1);
+    first = false;
+  }
+  js << "}, \"heartbeat_detail\": {";
+  first = true;
+  for (const auto& [n, det] : rec.hb_detail) {
+    js << (first ? "" : ", ") << '"' << json_escape(n) << "\": \"" << json_escape(det) << '"';
+    first = false;
+  }
+  js << "}, \"shm_files\": [";
+  first = true;
+  for (const auto& f : shm_files) {
+    js << (first ? "" : ", ") << '"' << json_escape(f) << '"';
+    first = false;
+  }
+  js << "], \"shm_files_killed\": [";
+  first = true;
+  for (const auto& f : shm_files_killed) {
+    js << (first ? "" : ", ") << '"' << json_escape(f) << '"';
+    first = false;
+  }
+  js << "], \"faults\": [";
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    const FaultEvent& e = events[i];
+    js << (i ? ", " : "") << "{\"action\": \"" << e.action << "\", \"daemon\": \"" << e.daemon
+       << "\", \"index\": " << e.index << ", \"t_s\": " << num(e.t_s, 3) << ", \"speed_mps\": " << num(e.speed_mps, 3)
+       << ", \"exit_code\": " << e.exit_code
+       << ", \"restarted_s\": " << num(e.restarted_s >= 0 ? e.restarted_s : NAN, 3)
+       << ", \"back_s\": " << num(e.back_s >= 0 ? e.back_s : NAN, 3) << ", \"plans_while_down\": " << e.plans_while_down
+       << ", \"tracker_modes\": [";
+    bool f1 = true;
+    for (const auto& m : e.tracker_modes) {
+      js << (f1 ? "" : ", ") << '"' << json_escape(m) << '"';
+      f1 = false;
+    }
+    js << "]}";
+  }
+  js << "]}";
   std::ofstream(out / "summary.json") << js.str() << "\n";
   if (!quiet) {
     std::printf("fly: goal %s, contacts %ld, flight %.1f s (sim), %.1f s wall\n", reached ? "reached" : "NOT reached",
@@ -625,6 +1024,17 @@ int run_fly(int argc, char** argv) {
     if (wall1)
       std::printf("fly: first plan at sim %.2f s; first scan with returns from wall 1 at sim %.2f s\n", first_plan_s,
                   first_wall_s);
+  }
+  if (!quiet && !events.empty()) {
+    std::printf("fly: faults injected:\n  %-6s %-11s %3s %8s %7s %5s %9s %8s %6s  %s\n", "action", "daemon", "#",
+                "t[s]", "v[m/s]", "exit", "restart", "back[s]", "plans", "tracker modes");
+    for (const FaultEvent& e : events) {
+      std::string modes;
+      for (const auto& m : e.tracker_modes) modes += (modes.empty() ? "" : ",") + m;
+      std::printf("  %-6s %-11s %3d %8.2f %7.2f %5d %9.2f %8.2f %6zu  %s\n", e.action.c_str(), e.daemon.c_str(),
+                  e.index, e.t_s, e.speed_mps, e.exit_code, e.restarted_s, e.back_s >= 0 ? e.back_s - e.t_s : NAN,
+                  e.plans_while_down, modes.c_str());
+    }
   }
   std::printf("FLY %s\n", js.str().c_str());
   std::fflush(stdout);
