@@ -24,7 +24,7 @@ receding:
   goal_lattice_step: 0.25 # [m] lattice search for the local goal making most progress when the straight way is blocked
   retreat_after: 8       # failed attempts in a row at rest before the next goal backs off (0 = never)
   retreat: 1.0           # [m] how far back (away from the waypoint, in known free space)
-  approach: 1.5          # [m] after an SE(3) failure, next stop this far before the narrow place on its HRS path (0 = off)
+  approach: 1.5          # [m] after an SE(3) failure, next stop this far before the narrow place, straight back along the way through it (0 = off)
   hold_through_gaps: true # no distance/age replans while the committed plan still has SE(3) pieces ahead
   standoff: 1.0          # [m] a local goal pulled back (obstacle or unknown ahead) is pulled back this much more:
                          # room to run up to a gap (SE(3) plans from rest right before a wall rarely converge)

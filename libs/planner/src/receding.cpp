@@ -412,11 +412,24 @@ bool RecedingPlanner::admissible_goal(const Eigen::Vector3d& p) const {
 std::optional<Eigen::Vector3d> RecedingPlanner::approach_point(const std::vector<Eigen::Vector3d>& path) const {
   if (!maps_ || !(opt_.approach_m > 0) || path.size() < 2) return std::nullopt;
   const double clear = plan_vehicle_.radius_m + planner_opt_.verify.safety_margin_m;
+  auto blocked = [&](std::size_t i) { return maps_->points.any_within(path[i], clear); };
   std::size_t k = 0;
-  while (k < path.size() && !maps_->points.any_within(path[k], clear)) ++k;
+  while (k < path.size() && !blocked(k)) ++k;
   if (k == 0 || k == path.size()) return std::nullopt;
-  // Walk back from the narrow place; the first admissible point at least approach_m before it, else
-  // the admissible one farthest back if that is still half as far.
+  std::size_t l = k;
+  while (l + 1 < path.size() && blocked(l + 1)) ++l;
+  // Straight back from the narrow place along the way through it (the run-up the next plan from
+  // rest wants): the first admissible point between approach_m and half of it.
+  Eigen::Vector3d dir = path[std::min(l + 1, path.size() - 1)] - path[k - 1];
+  if (dir.norm() > 1e-6) {
+    dir.normalize();
+    for (double d = opt_.approach_m; d >= 0.5 * opt_.approach_m - 1e-9; d -= opt_.goal_step_m) {
+      const Eigen::Vector3d q = path[k] - d * dir;
+      if (admissible_goal(q)) return q;
+    }
+  }
+  // Else back along the path: the first admissible point at least approach_m before the narrow
+  // place, or the one farthest back if that is still half as far.
   double along = 0;
   std::optional<Eigen::Vector3d> best;
   for (std::size_t i = k; i-- > 0;) {

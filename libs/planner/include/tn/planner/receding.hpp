@@ -189,8 +189,9 @@ class RecedingPlanner {
   Expected<Eigen::Vector3d> local_goal(const Eigen::Vector3d& from, double reach_m) const;
   /// The body sphere at p lies in known free space of the current map (see the header comment).
   bool admissible_goal(const Eigen::Vector3d& p) const;
-  /// The admissible point about `approach_m` before the first place of `path` where the sphere (r +
-  /// verifier margin) does not fit, walking back along it; none if there is no such place or point.
+  /// The admissible point `approach_m` (down to half of it) before the first place of `path` where
+  /// the sphere (r + verifier margin) does not fit, straight back along the way through that place,
+  /// else walking back along `path`; none if there is no such place or point.
   std::optional<Eigen::Vector3d> approach_point(const std::vector<Eigen::Vector3d>& path) const;
   /// The committed trajectory's state at tn time t (its end state past the end, rest before start).
   std::optional<traj::State> committed_state(TimeNs t) const;
