@@ -90,7 +90,7 @@ void scan(tn::map::OccupancyMap& map, const std::vector<Box>& boxes, const Vecto
 struct World {
   tn::VehicleConfig vehicle;
   tn::planner::PlannerOptions planner;
-  std::vector<Box> boxes = corridor(1.4);
+  std::vector<Box> boxes;
   tn::map::OccupancyMap map = *tn::map::OccupancyMap::create([] {
     tn::map::OccupancyOptions o;
     o.window_size_m = Vector3d(17, 4, 4);
@@ -98,7 +98,7 @@ struct World {
     return o;
   }());
 
-  World() {
+  explicit World(double opening = 1.4) : boxes(corridor(opening)) {
     auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
     EXPECT_TRUE(v.ok()) << v.status().message();
     if (v) vehicle = *v;
@@ -375,6 +375,39 @@ TEST(Receding, ObstacleOnTheCommittedPlanTriggersAnImmediateReplan) {
   const auto rep = tn::verify::verify(out.traj, maps->points, w.vehicle, w.planner.verify);
   EXPECT_TRUE(rep.ok) << rep.summary();
   expect_ends_at_rest_in_known_free(out.traj, snap, w.vehicle.radius_m);
+}
+
+TEST(Receding, ApproachPointLiesStraightBeforeTheNarrowPlace) {
+  World w(0.4);  // a 0.4 m opening: the sphere (r = 0.25) does not fit
+  RecedingOptions o = options();
+  o.approach_m = 1.5;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
+  // An HRS-like path: diagonal from the side, then straight along x through the opening.
+  std::vector<Vector3d> path;
+  for (double s = 0; s <= 1; s += 0.05) path.push_back(Vector3d(1.5, 0.8, 1.5) + s * Vector3d(2.0, -0.8, 0.0));
+  for (double x = 3.55; x <= 7.0; x += 0.05) path.push_back(Vector3d(x, 0, 1.5));
+  const auto a = p.approach_point(path);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_TRUE(p.admissible_goal(*a));
+  EXPECT_NEAR(a->y(), 0.0, 1e-9) << "on the line through the opening, not back along the diagonal";
+  EXPECT_NEAR(a->z(), 1.5, 1e-9);
+  // 0.75 .. 1.5 m before the first waypoint the sphere (+ margin) does not fit, which is at most
+  // r + margin + a cell before the wall face at x = 5.
+  const double before_wall = 5.0 - a->x();
+  EXPECT_GE(before_wall, 0.75);
+  EXPECT_LE(before_wall, 1.5 + w.vehicle.radius_m + w.planner.verify.safety_margin_m + 0.1);
+  // A path that never gets narrow has no approach point; nor has one with approach off.
+  std::vector<Vector3d> open;
+  for (double x = 1.0; x <= 3.0; x += 0.05) open.push_back(Vector3d(x, 0, 1.5));
+  EXPECT_FALSE(p.approach_point(open).has_value());
+  o.approach_m = 0;
+  auto off = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(off.ok());
+  ASSERT_TRUE((*off)->set_map(w.map.snapshot(), 0).ok());
+  EXPECT_FALSE((*off)->approach_point(path).has_value());
 }
 
 TEST(Receding, AFailedPlanKeepsTheCommittedOneAndRetriesLater) {
