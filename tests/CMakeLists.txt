@@ -10,3 +10,7 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ops/CMakeLists.txt)
   add_subdirectory(ops)
 endif()
+# Fault tests: daemons killed, stalled, fed bad input mid-flight; live mission-file changes.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/faults/CMakeLists.txt)
+  add_subdirectory(faults)
+endif()
