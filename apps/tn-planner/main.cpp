@@ -25,6 +25,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <limits>
 #include <mutex>
@@ -120,11 +121,21 @@ tn::planner::Mission mission_from_msg(const tn_msgs::Mission& m) {
   return out;
 }
 
+/// Published plan ids are this process's start time in microseconds (Unix) plus the planner's
+/// attempt counter: they keep increasing across restarts (the tracker takes only newer ids), and
+/// stay below 2^53 (exact as doubles) for centuries.
+std::uint64_t plan_id_base() {
+  static const std::uint64_t base = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
+  return base;
+}
+
 void fill_status(const tn::planner::RecedingOutcome& o, std::uint64_t mission_id, tn::TimeNs stamp,
                  tn_msgs::PlannerStatus& s) {
   s.header().stamp_ns(stamp);
   s.header().frame_id("world");
-  s.plan_id(o.plan_id);
+  s.plan_id(plan_id_base() + o.plan_id);
   s.mission_id(mission_id);
   s.state(o.ok ? tn_msgs::PLANNER_STATE_SUCCEEDED : tn_msgs::PLANNER_STATE_FAILED);
   auto t = [&](const char* k) {
@@ -271,6 +282,7 @@ int main(int argc, char** argv) {
       return;
     }
     tn::planner::RecedingPlanner& rp = **rp_or;
+    tn::log::info("tn-planner: published plan ids are ", plan_id_base(), " + the attempt number");
     std::uint64_t mission_id = 0;
     if (file_mission) {
       if (auto s = rp.set_mission(*file_mission); !s.ok()) tn::log::error("tn-planner: ", s.message());
@@ -384,7 +396,7 @@ int main(int argc, char** argv) {
         if (out.ok) {
           tt::TrajectoryMeta meta;
           meta.stamp_ns = done;
-          meta.plan_id = out.plan_id;
+          meta.plan_id = plan_id_base() + out.plan_id;
           meta.start_time_ns = out.start_time_ns;
           meta.body_radius_m = vehicle->radius_m;
           meta.body_half_height_m = vehicle->half_height_m;
