@@ -418,21 +418,36 @@ std::optional<Eigen::Vector3d> RecedingPlanner::approach_point(const std::vector
   if (k == 0 || k == path.size()) return std::nullopt;
   std::size_t l = k;
   while (l + 1 < path.size() && blocked(l + 1)) ++l;
-  // Straight back from the narrow place along the way through it (the run-up the next plan from
-  // rest wants): the first admissible point between approach_m and half of it.
-  Eigen::Vector3d dir = path[std::min(l + 1, path.size() - 1)] - path[k - 1];
+  // The gap itself: the narrowest waypoint of that run; the way through it: the path from about
+  // 0.3 m before to 0.3 m after it (the run can start long before the gap where the path hugs a wall).
+  std::size_t m = k;
+  double m_clear = 1e300;
+  for (std::size_t i = k; i <= l; ++i) {
+    std::uint32_t idx = 0;
+    double d = 0;
+    if (maps_->points.nearest(path[i], clear, idx, d) && d < m_clear) {
+      m_clear = d;
+      m = i;
+    }
+  }
+  std::size_t i0 = m, i1 = m;
+  for (double len = 0; i0 > 0 && len < 0.3; --i0) len += (path[i0] - path[i0 - 1]).norm();
+  for (double len = 0; i1 + 1 < path.size() && len < 0.3; ++i1) len += (path[i1 + 1] - path[i1]).norm();
+  // Straight back from the gap along the way through it (the run-up the next plan from rest
+  // wants): the first admissible point between approach_m and half of it.
+  Eigen::Vector3d dir = path[i1] - path[i0];
   if (dir.norm() > 1e-6) {
     dir.normalize();
     for (double d = opt_.approach_m; d >= 0.5 * opt_.approach_m - 1e-9; d -= opt_.goal_step_m) {
-      const Eigen::Vector3d q = path[k] - d * dir;
+      const Eigen::Vector3d q = path[m] - d * dir;
       if (admissible_goal(q)) return q;
     }
   }
-  // Else back along the path: the first admissible point at least approach_m before the narrow
-  // place, or the one farthest back if that is still half as far.
+  // Else back along the path: the first admissible point at least approach_m before the gap, or
+  // the one farthest back if that is still half as far.
   double along = 0;
   std::optional<Eigen::Vector3d> best;
-  for (std::size_t i = k; i-- > 0;) {
+  for (std::size_t i = m; i-- > 0;) {
     along += (path[i + 1] - path[i]).norm();
     if (!admissible_goal(path[i])) continue;
     if (along >= opt_.approach_m) return path[i];
