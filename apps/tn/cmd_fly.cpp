@@ -89,8 +89,9 @@ constexpr const char* kHelp =
     "(per injection: sim time, vehicle speed, when the daemon was back, the tracker modes seen\n"
     "meanwhile), \"pids\", \"restarts\" and each daemon's last heartbeat detail before it stopped (its\n"
     "counters, e.g. invalid samples dropped). Every published plan\n"
-    "is checked against the newest maps on tn/map: \"plan_samples_unseen\" counts plan samples (every\n"
-    "0.05 s) in cells unknown in each of the last 5 maps, \"plan_samples_occupied\" those in occupied\n"
+    "is checked against the maps on tn/map: \"plan_samples_unseen\" counts plan samples (every 0.05 s)\n"
+    "in cells no map has seen so far (over the world's bounds from its YAML; without one: none of the\n"
+    "last 5 maps), \"plan_samples_occupied\" those in occupied\n"
     "cells of the newest map. Before stopping, the /dev/shm/fastrtps_* files each daemon owns (those\n"
     "it holds a lock on) are listed in \"shm_files\": a clean SIGTERM exit removes them all.\n"
     "\n"
@@ -237,6 +238,7 @@ struct FaultEvent {
   std::set<std::string> tracker_modes;  // tracker modes seen between the injection and back
   std::size_t plans_while_down = 0;
   int exit_code = -1;
+  int retries = 0;  // restarted instances that stayed silent (no heartbeat in 5 s wall): killed, started again
 };
 
 std::string json_escape(const std::string& in) {
@@ -331,6 +333,12 @@ struct Record {
   std::map<tn::TimeNs, std::size_t> truth_by_stamp;
   std::map<std::string, std::uint64_t> hb_count;
   std::deque<std::shared_ptr<const tn::map::OccupancySnapshot>> maps;  // newest last, at most 5
+  // Everything any map has seen (known cells) over the world's bounds, on the maps' lattice: a
+  // restarted mapper starts empty, but space seen before stays "seen". Empty without world bounds.
+  std::vector<std::uint8_t> seen;
+  Eigen::Vector3i seen_dims = Eigen::Vector3i::Zero();
+  Eigen::Vector3d seen_origin = Eigen::Vector3d::Zero();
+  double seen_res = 0;
   std::uint64_t maps_received = 0, plan_samples = 0, plan_samples_unseen = 0, plan_samples_occupied = 0,
                 plan_samples_outside = 0, plans_unseen = 0;
   tn::TimeNs last_map_ns = 0, map_gap_max_ns = 0;  // longest sim time without a map on tn/map
@@ -545,6 +553,16 @@ int run_fly(int argc, char** argv) {
           known_any |= st != tn::map::CellState::kUnknown;
           if (mp == rec.maps.back() && st == tn::map::CellState::kOccupied) ++rec.plan_samples_occupied;
         }
+        if (!rec.seen.empty()) {
+          const Eigen::Vector3d rel = (q - rec.seen_origin) / rec.seen_res;
+          const Eigen::Vector3i c(static_cast<int>(std::floor(rel.x())), static_cast<int>(std::floor(rel.y())),
+                                  static_cast<int>(std::floor(rel.z())));
+          const bool in = (c.array() >= 0).all() && (c.array() < rec.seen_dims.array()).all();
+          inside_any = in;
+          known_any =
+              in &&
+              rec.seen[(static_cast<std::size_t>(c.z()) * rec.seen_dims.y() + c.y()) * rec.seen_dims.x() + c.x()] != 0;
+        }
         if (!inside_any)
           ++rec.plan_samples_outside;
         else if (!known_any) {
@@ -563,6 +581,28 @@ int run_fly(int argc, char** argv) {
     if (!snap) return;
     auto keep = std::make_shared<const tn::map::OccupancySnapshot>(std::move(*snap));
     std::lock_guard<std::mutex> lock(rec.mu);
+    if (info && info->bounds.valid() && keep->resolution_m > 0) {
+      if (rec.seen.empty()) {
+        rec.seen_res = keep->resolution_m;
+        // On the map lattice (origin_cell · h), covering the world's box.
+        const Eigen::Vector3d lo = (info->bounds.min / rec.seen_res).array().floor() * rec.seen_res;
+        rec.seen_origin = lo;
+        rec.seen_dims = ((info->bounds.max - lo) / rec.seen_res).array().ceil().cast<int>().max(1);
+        rec.seen.assign(static_cast<std::size_t>(rec.seen_dims.prod()), 0);
+      }
+      if (keep->resolution_m == rec.seen_res) {
+        const Eigen::Vector3i off =
+            ((rec.seen_origin - keep->origin) / rec.seen_res).array().round().cast<int>();  // seen cell 0 in the map
+        for (int z = 0; z < rec.seen_dims.z(); ++z)
+          for (int y = 0; y < rec.seen_dims.y(); ++y)
+            for (int x = 0; x < rec.seen_dims.x(); ++x) {
+              const Eigen::Vector3i c = off + Eigen::Vector3i(x, y, z);
+              if ((c.array() < 0).any() || (c.array() >= keep->dims.array()).any()) continue;
+              if (keep->state(c) != tn::map::CellState::kUnknown)
+                rec.seen[(static_cast<std::size_t>(z) * rec.seen_dims.y() + y) * rec.seen_dims.x() + x] = 1;
+            }
+      }
+    }
     rec.maps.push_back(std::move(keep));
     while (rec.maps.size() > 5) rec.maps.pop_front();
     if (rec.maps_received > 0 && rec.running)
@@ -671,7 +711,7 @@ int run_fly(int argc, char** argv) {
     int done = 0;
     double last_fire = -1e18, last_back = -1e18;
     int phase = 0;  // 0 idle, 1 waiting for the exit, 2 waiting to restart, 3 waiting until it is back
-    double exit_wall = 0;
+    double exit_wall = 0, restart_wall = 0;
     std::uint64_t hb_at_restart = 0;
     std::size_t plans_at_fire = 0, plans_at_restart = 0;
     std::size_t event = 0;
@@ -773,6 +813,7 @@ int run_fly(int argc, char** argv) {
               break;
             }
             ev.restarted_s = t;
+            r.restart_wall = wall_s();
             r.hb_at_restart = hbc[r.spec.daemon];
             r.plans_at_restart = nplans_now;
             r.phase = 3;
@@ -781,6 +822,24 @@ int run_fly(int argc, char** argv) {
           const bool back = r.spec.daemon == "tn-planner" && r.spec.action != "stall"
                                 ? nplans_now > r.plans_at_restart
                                 : hbc[r.spec.daemon] > r.hb_at_restart + (r.spec.action == "stall" ? 1 : 0);
+          if (r.spec.action != "stall" && hbc[r.spec.daemon] == r.hb_at_restart && wall_s() - r.restart_wall > 5.0 &&
+              ev.retries < 5) {
+            // The new instance has not said a word in 5 s (seen after SIGKILLs: a restarted
+            // participant that never hears the driver's clock): what a watchdog would do.
+            if (!quiet)
+              std::printf("fly: fault %s %s #%d: the restarted instance is silent after 5 s: SIGKILL, start again\n",
+                          ev.action.c_str(), ev.daemon.c_str(), ev.index);
+            for (const auto& f : shm_files_of(d->pid())) shm_files_killed.insert(f);
+            d->signal(SIGKILL);
+            d->stop(1.0);
+            ++ev.retries;
+            if (!d->restart(30 + (restarts_total++ % 60))) {
+              why_stop = "cannot restart " + d->name();
+              break;
+            }
+            r.restart_wall = wall_s();
+            continue;
+          }
           if (back) {
             ev.back_s = t;
             r.last_back = t;
@@ -1000,8 +1059,8 @@ int run_fly(int argc, char** argv) {
        << "\", \"index\": " << e.index << ", \"t_s\": " << num(e.t_s, 3) << ", \"speed_mps\": " << num(e.speed_mps, 3)
        << ", \"exit_code\": " << e.exit_code
        << ", \"restarted_s\": " << num(e.restarted_s >= 0 ? e.restarted_s : NAN, 3)
-       << ", \"back_s\": " << num(e.back_s >= 0 ? e.back_s : NAN, 3) << ", \"plans_while_down\": " << e.plans_while_down
-       << ", \"tracker_modes\": [";
+       << ", \"back_s\": " << num(e.back_s >= 0 ? e.back_s : NAN, 3) << ", \"retries\": " << e.retries
+       << ", \"plans_while_down\": " << e.plans_while_down << ", \"tracker_modes\": [";
     bool f1 = true;
     for (const auto& m : e.tracker_modes) {
       js << (f1 ? "" : ", ") << '"' << json_escape(m) << '"';

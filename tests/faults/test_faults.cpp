@@ -8,7 +8,10 @@
 // the vehicle stop (the tracker follows the last plan to its end or brakes), and it only gets on
 // when a planner is back.
 // Each case prints what was injected and what survived as a table; every case also checks the
-// final SIGTERM: each daemon exits 0 and none of its own /dev/shm/fastrtps_* files is left.
+// final SIGTERM: each daemon exits 0 and (shared-memory cases) none of its own /dev/shm/fastrtps_*
+// files is left. The cases that SIGKILL a daemon run over UDP loopback (threadneedle-udp.xml, a
+// test-unique domain as well): with Fast DDS 2.9's shared memory a planner restarted after a
+// SIGKILL stayed deaf for good (eProsima/Fast-DDS #5469).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -152,6 +155,13 @@ class FaultFlight : public ::testing::Test {
     write_file(dir_ / "planner_node.yaml", node);
   }
 
+  /// The daemons talk over UDP loopback only (tests/faults/threadneedle-udp.xml): for the cases that
+  /// SIGKILL a daemon, since Fast DDS 2.9's shared memory does not recover from it (see the file).
+  void use_udp() {
+    udp_ = true;
+    ::setenv("TN_DDS_PROFILE", (repo_ / "tests/faults/threadneedle-udp.xml").c_str(), 1);
+  }
+
   template <typename... A>
   static std::string tn_str(const A&... a) {
     std::ostringstream os;
@@ -246,9 +256,14 @@ class FaultFlight : public ::testing::Test {
     for (const char* d : {"tn-driver", "tn-mapper", "tn-planner", "tn-tracker"})
       EXPECT_NE(codes.find(tn_str("\"", d, "\": 0")), std::string::npos)
           << d << " did not exit 0 on SIGTERM: " << codes;
-    EXPECT_GE(shm_files_.size(), 4u) << "each daemon owns DDS shared-memory files";
+    if (udp_)
+      EXPECT_TRUE(shm_files_.empty()) << "UDP only, yet the daemons own shared memory";
+    else
+      EXPECT_GE(shm_files_.size(), 4u) << "each daemon owns DDS shared-memory files";
     EXPECT_TRUE(shm_left_.empty()) << shm_left_.size() << " of the daemons' /dev/shm files left, e.g. "
                                    << (shm_left_.empty() ? "" : shm_left_[0]);
+    if (udp_)
+      return {"SIGTERM to all four at the end", tn_str("exit codes ", codes, " (UDP profile: no shared memory)")};
     return {"SIGTERM to all four at the end", tn_str("exit codes ", codes, "; ", shm_files_.size(),
                                                      " own /dev/shm/fastrtps_* files, ", shm_left_.size(), " left")};
   }
@@ -266,8 +281,9 @@ class FaultFlight : public ::testing::Test {
   std::string fly_out_;
   std::vector<std::string> shm_files_, shm_left_;
   int shm_killed_left_ = 0;
-  int shm_ports_pinned_ = 0;  // port files kept by a SIGKILLed peer's reference  // files of SIGKILLed instances still
-                              // there (expected: `fastdds shm clean`)
+  int shm_ports_pinned_ = 0;
+  bool udp_ = false;  // port files kept by a SIGKILLed peer's reference  // files of SIGKILLed instances still
+                      // there (expected: `fastdds shm clean`)
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -433,6 +449,7 @@ using Faults = FaultFlight;
 // back (its first plan); tn fly restarts it 0.2 s after it died. (10 kills must fit into one 8.5 m
 // flight: each costs ~1-2 s of it.)
 TEST_F(Faults, PlannerKilledTenTimes) {
+  use_udp();
   write_file(dir_ / "mission.yaml", mission_text(8.5, 0.0, 0.0));
   const std::string js = fly({"--fault", "kill:tn-planner@0.5x10/0.3"}, 90, 190);
   const auto ev = events_of(js);
@@ -440,12 +457,16 @@ TEST_F(Faults, PlannerKilledTenTimes) {
   ASSERT_EQ(ev.size(), 10u) << fly_out_;
   for (const Event& e : ev) {
     EXPECT_EQ(e.exit_code, 128 + SIGKILL);
-    EXPECT_TRUE(std::isfinite(e.back)) << "planner restart " << e.index << " never published a plan";
+    // Back = its first plan; the last one may find the vehicle already at the goal (goal reached, no plan).
+    const bool last_at_goal = e.index == 10 && json_number(js, "reached") == 1;
+    EXPECT_TRUE(std::isfinite(e.back) || last_at_goal) << "planner restart " << e.index << " never published a plan";
     EXPECT_EQ(e.plans_while_down, 0) << "a plan arrived while no planner ran";
-    rows.push_back({tn_str("SIGKILL tn-planner #", e.index, " at ", e.t, " s, ", e.speed, " m/s"),
-                    tn_str("restarted at ", e.restarted, " s",
-                           e.retries ? tn_str(" (", e.retries, " silent restart(s) killed and started again)") : "",
-                           "; new plan after ", e.back - e.t, " s; tracker ", e.modes)});
+    rows.push_back(
+        {tn_str("SIGKILL tn-planner #", e.index, " at ", e.t, " s, ", e.speed, " m/s"),
+         tn_str("restarted at ", e.restarted, " s",
+                e.retries ? tn_str(" (", e.retries, " silent restart(s) killed and started again)") : "",
+                std::isfinite(e.back) ? tn_str("; new plan after ", e.back - e.t, " s") : std::string("; goal reached"),
+                "; tracker ", e.modes)});
   }
   EXPECT_TRUE(std::regex_search(json_raw(js, "restarts", '{', '}'), std::regex("\"tn-planner\": 10"))) << js;
   EXPECT_EQ(json_number(js, "reached"), 1) << fly_out_;
@@ -457,6 +478,7 @@ TEST_F(Faults, PlannerKilledTenTimes) {
 // The tracker SIGKILLed mid-flight and restarted: the driver's command failsafe levels the vehicle
 // at hover thrust (hover_hold 2 s in this test's driver.yaml) until the new tracker commands again.
 TEST_F(Faults, TrackerKilledAndRestarted) {
+  use_udp();
   write_file(dir_ / "mission.yaml", mission_text(8.0, 0.0, 0.0));
   write_file(dir_ / "driver.yaml", replace_line(slurp(dir_ / "driver.yaml"), "hover_hold: 0.5", "hover_hold: 2.0"));
   const std::string js = fly({"--fault", "kill:tn-tracker@1.5+0.1"}, 60, 150);
@@ -479,6 +501,7 @@ TEST_F(Faults, TrackerKilledAndRestarted) {
 // The mapper SIGKILLed mid-flight and restarted 3 s later (empty map again): no plan may reach
 // into space no recent map has seen, so the planner stops extending while no map comes.
 TEST_F(Faults, MapperKilledAndRestarted) {
+  use_udp();
   write_file(dir_ / "mission.yaml", mission_text(8.0, 0.0, 0.0));
   const std::string js = fly({"--fault", "kill:tn-mapper@1.5+3"}, 60, 150);
   const auto ev = events_of(js);
