@@ -295,6 +295,7 @@ int main(int argc, char** argv) {
   };
 
   tn::daemon::install_stall_hook();
+  const auto started = std::chrono::steady_clock::now();
   while (!(*stop)->requested()) {
     tn::daemon::maybe_stall("tn-tracker");
     std::optional<tc::PlannedTrajectory> traj;
@@ -356,7 +357,13 @@ int main(int argc, char** argv) {
     if (new_odom) core->set_odometry(odom);
     if (new_imu) core->set_imu(imu_stamp, gyro);
 
-    if (new_clock && core->has_odometry()) {
+    // The first command starts a paused SITL clock: hold it (at most 5 s wall) until a planner's
+    // tn/trajectory writer has matched, so its first plan is not late (over UDP discovery takes
+    // ~1 s; a plan received 0.4 s sim after its start made the MPC dive into the floor). A running
+    // clock (a restart mid-flight) is commanded at once: braking beats the driver's hover drift.
+    const bool hold_start = !have_command && rate_factor == 0.0 && traj_sub->matched_publishers() == 0 &&
+                            std::chrono::steady_clock::now() - started < std::chrono::seconds(5);
+    if (new_clock && core->has_odometry() && !hold_start) {
       if (first_tick) {
         next_tick = (now + period - 1) / period * period;  // on the grid of the period
         if (next_tick < now) next_tick += period;
