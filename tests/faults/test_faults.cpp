@@ -445,13 +445,16 @@ std::string summary_line(const fs::path& log, const std::string& tag) {
 
 using Faults = FaultFlight;
 
-// SIGKILL the planner ten times over one flight, each time 0.3 sim s after the previous planner was
-// back (its first plan); tn fly restarts it 0.2 s after it died. (10 kills must fit into one 8.5 m
-// flight: each costs ~1-2 s of it.)
+// SIGKILL the planner ten times over one flight, each time as soon as the previous restarted planner
+// is back (its first plan); tn fly restarts it 0.2 s after it died. Over UDP (see use_udp).
 TEST_F(Faults, PlannerKilledTenTimes) {
   use_udp();
-  write_file(dir_ / "mission.yaml", mission_text(8.5, 0.0, 0.0));
-  const std::string js = fly({"--fault", "kill:tn-planner@0.5x10/0.3"}, 90, 190);
+  write_file(dir_ / "mission.yaml", mission_text(9.0, 0.0, 0.0));
+  // Plans of at most 0.8 m: a killed planner's last plan takes the vehicle at most ~0.8 m on, so
+  // ten kills (each right after the new planner's first plan) fit into the 9 m flight.
+  write_file(dir_ / "planner_node.yaml",
+             replace_line(slurp(dir_ / "planner_node.yaml"), "  horizon: 3.0", "  horizon: 0.8"));
+  const std::string js = fly({"--fault", "kill:tn-planner@0.5x10/0"}, 90, 190);
   const auto ev = events_of(js);
   std::vector<Row> rows;
   ASSERT_EQ(ev.size(), 10u) << fly_out_;
@@ -478,7 +481,6 @@ TEST_F(Faults, PlannerKilledTenTimes) {
 // The tracker SIGKILLed mid-flight and restarted: the driver's command failsafe levels the vehicle
 // at hover thrust (hover_hold 2 s in this test's driver.yaml) until the new tracker commands again.
 TEST_F(Faults, TrackerKilledAndRestarted) {
-  use_udp();
   write_file(dir_ / "mission.yaml", mission_text(8.0, 0.0, 0.0));
   write_file(dir_ / "driver.yaml", replace_line(slurp(dir_ / "driver.yaml"), "hover_hold: 0.5", "hover_hold: 2.0"));
   const std::string js = fly({"--fault", "kill:tn-tracker@1.5+0.1"}, 60, 150);
