@@ -558,8 +558,9 @@ int run_fly(int argc, char** argv) {
           const Eigen::Vector3i c(static_cast<int>(std::floor(rel.x())), static_cast<int>(std::floor(rel.y())),
                                   static_cast<int>(std::floor(rel.z())));
           const bool in = (c.array() >= 0).all() && (c.array() < rec.seen_dims.array()).all();
-          inside_any = in;
-          known_any =
+          // Seen by any map so far (the grid, updated every 5th map) or by one of the last 5 maps.
+          inside_any |= in;
+          known_any |=
               in &&
               rec.seen[(static_cast<std::size_t>(c.z()) * rec.seen_dims.y() + c.y()) * rec.seen_dims.x() + c.x()] != 0;
         }
@@ -590,14 +591,15 @@ int run_fly(int argc, char** argv) {
         rec.seen_dims = ((info->bounds.max - lo) / rec.seen_res).array().ceil().cast<int>().max(1);
         rec.seen.assign(static_cast<std::size_t>(rec.seen_dims.prod()), 0);
       }
-      if (keep->resolution_m == rec.seen_res) {
+      if (keep->resolution_m == rec.seen_res && rec.maps_received % 5 == 0) {
+        // Only the overlap of this map's window with the grid (the forest's grid is 2025 x 125 x 50).
         const Eigen::Vector3i off =
             ((rec.seen_origin - keep->origin) / rec.seen_res).array().round().cast<int>();  // seen cell 0 in the map
-        for (int z = 0; z < rec.seen_dims.z(); ++z)
-          for (int y = 0; y < rec.seen_dims.y(); ++y)
-            for (int x = 0; x < rec.seen_dims.x(); ++x) {
+        const Eigen::Vector3i lo = (-off).cwiseMax(0), hi = (keep->dims - off).cwiseMin(rec.seen_dims);
+        for (int z = lo.z(); z < hi.z(); ++z)
+          for (int y = lo.y(); y < hi.y(); ++y)
+            for (int x = lo.x(); x < hi.x(); ++x) {
               const Eigen::Vector3i c = off + Eigen::Vector3i(x, y, z);
-              if ((c.array() < 0).any() || (c.array() >= keep->dims.array()).any()) continue;
               if (keep->state(c) != tn::map::CellState::kUnknown)
                 rec.seen[(static_cast<std::size_t>(z) * rec.seen_dims.y() + y) * rec.seen_dims.x() + x] = 1;
             }
