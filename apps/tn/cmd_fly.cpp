@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -32,6 +33,7 @@
 #include "args.hpp"
 #include "command.hpp"
 #include "tn/core/clock.hpp"
+#include "tn/core/config.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/world.hpp"
 #include "tn/transport/map_msgs.hpp"
@@ -471,7 +473,18 @@ int run_fly(int argc, char** argv) {
   auto dp = tt::Participant::create(po);
   if (!dp) return bad(dp.status().message());
   Record rec;
-  const double ext_z = 0.05;  // LiDAR origin above the body centre (config/driver.yaml); within the wall band
+  // The LiDAR's mount (the clouds are in the sensor frame): driver config sim.lidar.extrinsic.
+  Eigen::Vector3d ext_t(0.0, 0.0, 0.05), ext_rpy = Eigen::Vector3d::Zero();
+  if (auto dc = tn::ConfigNode::load_file(driver_cfg)) {
+    const tn::Status st1 = dc->get("sim.lidar.extrinsic.translation", ext_t, tn::Range::Closed(-10, 10), "m");
+    const tn::Status st2 = dc->get("sim.lidar.extrinsic.rpy", ext_rpy, tn::Range::Closed(-360, 360), "deg");
+    if (!st1.ok() || !st2.ok()) return bad(!st1.ok() ? st1.message() : st2.message());
+  }
+  const Eigen::Vector3d rpy = ext_rpy * (M_PI / 180.0);
+  const Eigen::Matrix3d ext_R =
+      (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   std::optional<tn::map::Gap> wall1;
   if (info && !info->gaps.empty()) {
     wall1 = info->gaps.front();
@@ -483,7 +496,7 @@ int run_fly(int argc, char** argv) {
     const tn::map::Aabb inner = info->bounds.expanded(-0.2);
     const Eigen::Matrix3d R = pose.q.toRotationMatrix();
     for (std::size_t i = 0; i + 3 < pts.size(); i += 4) {
-      const Eigen::Vector3d q = pose.p + R * Eigen::Vector3d(pts[i], pts[i + 1], pts[i + 2] + ext_z);
+      const Eigen::Vector3d q = pose.p + R * (ext_t + ext_R * Eigen::Vector3d(pts[i], pts[i + 1], pts[i + 2]));
       if (std::abs((q - wall1->center).dot(wall1->normal)) < 0.5 * wall1->thickness + 0.15 && inner.contains(q)) ++n;
     }
     return n;
