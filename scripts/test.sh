@@ -15,10 +15,12 @@ echo "test: ctest in build/"
 
 if [ "${TN_SKIP_ASAN:-0}" != "1" ]; then
   echo "test: unit tests under ASan + UBSan in build-asan/"
-  werror=OFF
-  if [ "${CI:-}" = "true" ]; then werror=ON; fi
+  # -O1 -g1 (line tables: symbolised stack traces) compiles about twice as fast as RelWithDebInfo's
+  # -O2 -g under the sanitizers (the stage took 32 min of a 48-min CI run at 83a47ce). Warnings are
+  # enforced by the Release build above (-Werror in CI); other optimisation levels warn differently.
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTN_SANITIZE=address,undefined \
-    -DTN_BUILD_BENCHMARKS=OFF -DTN_WERROR=$werror >/dev/null
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DTN_BUILD_BENCHMARKS=OFF -DTN_WERROR=OFF >/dev/null
   # Only what the unit tests need (the daemons, tools and integration tests are not run here).
   targets=$(cd build-asan && ctest -N -L unit | sed -n 's/^ *Test *#[0-9]*: *//p')
   # shellcheck disable=SC2086
