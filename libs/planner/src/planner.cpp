@@ -769,7 +769,6 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       // The HRS path resampled at a quarter HRM cell, so that a thin wall's hole holds several
       // waypoints (the line seed needs at least two narrow ones).
       w.qd = internal::densify(w.dec.path, 0.25 * maps.hrm.resolution());
-      w.rep.hrs_path = w.dec.path;
       // Room for the neighbouring R3 pieces to reach / shed the block's speed: the global
       // trajectory's free stretch before and after this segment.
       const double from = si == 0 ? 0.0 : segments[si - 1].t_end;
@@ -813,6 +812,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
     } else {
       w.rep.decision = "SE3->R3";
       w.rep.note = w.block.status().message();
+      w.rep.hrs_path = w.dec.path;  // for the caller (the receding planner lines up before the gap)
       Expected<std::vector<Vector3d>> lrs = Status(ErrorCode::kInternal, "LRS not resumable");
       {
         StageTimer t(result.timing_s, "search");

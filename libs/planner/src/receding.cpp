@@ -628,7 +628,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     // after a failed plan to the approach point, nor when already there).
     if (!to_approach)
       for (const SegmentReport& seg : out.result.segments) {
-        if (seg.hrs_path.empty() || seg.decision == "SE3" || seg.decision == "R3") continue;
+        if (seg.hrs_path.empty()) continue;
         if (auto a = approach_point(seg.hrs_path); a && (*a - out.start.p).norm() >= opt_.min_goal_distance_m + 0.2) {
           approach_ = *a;
           log::info("receding: SE(3) failed in a narrow place; next goal: (", a->transpose(), "), up to ",

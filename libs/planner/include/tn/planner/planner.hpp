@@ -74,7 +74,7 @@ struct SegmentReport {
   Eigen::Vector3d s = Eigen::Vector3d::Zero(), e = Eigen::Vector3d::Zero();
   std::string decision;                   ///< "R3", "SE3", "SE3->R3" (SE(3) failed, LRS woken), "failed".
   std::string note;                       ///< Why (e.g. the optimiser's summary when SE(3) failed).
-  std::vector<Eigen::Vector3d> hrs_path;  ///< The HRS path when the HRS won (empty otherwise) [m].
+  std::vector<Eigen::Vector3d> hrs_path;  ///< The HRS path when its SE(3) sub-problem failed (else empty) [m].
 };
 
 struct PlanResult {
