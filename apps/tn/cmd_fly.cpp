@@ -40,6 +40,7 @@
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
 #include "tn/transport/sensor_msgs.hpp"
+#include "tn/transport/shm_files.hpp"
 #include "tn/transport/topics.hpp"
 #include "tn/transport/trajectory_msg.hpp"
 
@@ -256,45 +257,6 @@ std::string json_escape(const std::string& in) {
     }
   }
   return o;
-}
-
-/// The /dev/shm/fastrtps_* files a process owns: Fast DDS holds an flock on each of its own
-/// segments' `<segment>_el` files (and its port lock files) while it lives, so they are the files
-/// /proc/locks lists for that pid; the segment is the lock file's name without `_el`.
-std::set<std::string> shm_files_of(pid_t pid) {
-  std::set<std::string> inodes;  // "major:minor:inode" as /proc/locks writes them (hex dev)
-  {
-    std::ifstream in("/proc/locks");
-    std::string line;
-    while (std::getline(in, line)) {
-      std::istringstream ls(line);
-      std::vector<std::string> f;
-      for (std::string w; ls >> w;) f.push_back(w);
-      // "1: FLOCK  ADVISORY  WRITE 1234 00:1a:5678 0 EOF" (a "->" waiter line has one more field)
-      std::size_t k = 1;
-      if (f.size() > k && f[k] == "->") ++k;
-      if (f.size() < k + 5 || f[k + 3] != std::to_string(pid)) continue;
-      const std::string& dev_ino = f[k + 4];
-      const auto c = dev_ino.rfind(':');
-      if (c == std::string::npos) continue;
-      inodes.insert(dev_ino.substr(c + 1));
-    }
-  }
-  std::set<std::string> out;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/dev/shm", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("fastrtps_", 0) != 0) continue;
-    struct stat st {};
-    if (::stat(e.path().c_str(), &st) != 0) continue;
-    if (!inodes.count(std::to_string(st.st_ino))) continue;
-    out.insert(e.path().string());
-    if (name.size() > 3 && name.compare(name.size() - 3, 3, "_el") == 0) {
-      const fs::path seg = e.path().parent_path() / name.substr(0, name.size() - 3);
-      if (fs::exists(seg, ec)) out.insert(seg.string());
-    }
-  }
-  return out;
 }
 
 struct Plan {
@@ -802,7 +764,7 @@ int run_fly(int argc, char** argv) {
             // The stall blocks the loop; "back" is the first heartbeat after one more than now.
           } else {
             if (r.spec.action == "kill")
-              for (const auto& f : shm_files_of(d->pid())) shm_files_killed.insert(f);
+              for (const auto& f : tt::shm_files_locked_by(d->pid())) shm_files_killed.insert(f);
             d->signal(r.spec.action == "kill" ? SIGKILL : SIGTERM);
             r.exit_wall = wall_s();
             r.phase = 1;
@@ -844,7 +806,7 @@ int run_fly(int argc, char** argv) {
             if (!quiet)
               std::printf("fly: fault %s %s #%d: the restarted instance is silent after 5 s: SIGKILL, start again\n",
                           ev.action.c_str(), ev.daemon.c_str(), ev.index);
-            for (const auto& f : shm_files_of(d->pid())) shm_files_killed.insert(f);
+            for (const auto& f : tt::shm_files_locked_by(d->pid())) shm_files_killed.insert(f);
             d->signal(SIGKILL);
             d->stop(1.0);
             ++ev.retries;
@@ -908,7 +870,7 @@ int run_fly(int argc, char** argv) {
   std::set<std::string> shm_files;
   for (auto& d : daemons)
     if (d->started() && !d->poll())
-      for (const auto& f : shm_files_of(d->pid())) shm_files.insert(f);
+      for (const auto& f : tt::shm_files_locked_by(d->pid())) shm_files.insert(f);
   std::map<std::string, int> codes;
   for (auto it = daemons.rbegin(); it != daemons.rend(); ++it) codes[(*it)->name()] = (*it)->stop(5.0);
   if (!quiet) std::printf("fly: stopped: %s\n", why_stop.c_str());

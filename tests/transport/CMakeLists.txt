@@ -3,6 +3,7 @@
 # and a domain id derived from the test's pid so parallel runs do not cross.
 tn_add_gtest(test_transport_unit
   SOURCES test_trajectory_msg.cpp test_profiles.cpp test_pubsub.cpp test_shutdown.cpp test_validate.cpp test_support.cpp
+          test_shm_files.cpp
   DEPS tn::transport
   LABELS unit
   TIMEOUT 120)

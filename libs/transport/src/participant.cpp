@@ -3,6 +3,7 @@
 #include <fastrtps/attributes/PublisherAttributes.h>
 #include <fastrtps/attributes/SubscriberAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <cerrno>
@@ -23,6 +24,7 @@
 #include "tn/core/log.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/transport/msgs.hpp"
+#include "tn/transport/shm_files.hpp"
 
 namespace tn::transport {
 
@@ -242,8 +244,13 @@ Expected<QosSummary> reader_profile_qos(QosClass qos) {
 
 Participant::Impl::~Impl() {
   if (participant == nullptr) return;
+  // The shared-memory files this process uses, taken while the participant still holds them.
+  const std::set<std::string> shm = shm_files_used_by(static_cast<int>(::getpid()));
   participant->delete_contained_entities();
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  // Fast DDS leaves a port behind when a SIGKILLed peer pinned its reference count or its
+  // watchdog marked it unhealthy; remove what no process uses any more (tn/transport/shm_files.hpp).
+  remove_unused_shm_files(shm);
 }
 
 Expected<dds::Topic*> Participant::Impl::topic(const detail::EndpointSpec& spec, QosClass* qos_out) {

@@ -10,6 +10,7 @@
 #include <fastrtps/types/DynamicTypeMember.h>
 #include <fastrtps/types/MemberDescriptor.h>
 #include <fastrtps/types/TypeDescriptor.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -36,6 +37,7 @@
 
 #include "internal.hpp"
 #include "tn/transport/msgs.hpp"
+#include "tn/transport/shm_files.hpp"
 
 namespace tn::transport::spy {
 
@@ -456,9 +458,11 @@ struct Spy::Impl : public dds::DomainParticipantListener {
 
   ~Impl() override {
     if (participant == nullptr) return;
+    const std::set<std::string> shm = shm_files_used_by(static_cast<int>(::getpid()));
     participant->set_listener(nullptr);
     participant->delete_contained_entities();
     dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    remove_unused_shm_files(shm);  // what Fast DDS left that nobody uses (tn/transport/shm_files.hpp)
   }
 
   void touched() {
