@@ -478,8 +478,8 @@ TEST_F(Faults, PlannerKilledTenTimes) {
   print_table("Planner SIGKILLed ten times mid-flight (tn fly restarts it)", rows);
 }
 
-// The tracker SIGKILLed mid-flight and restarted: the driver's command failsafe levels the vehicle
-// at hover thrust (hover_hold 2 s in this test's driver.yaml) until the new tracker commands again.
+// The tracker SIGKILLed mid-flight and restarted: the driver's command failsafe brakes the vehicle
+// to a hover (hover_hold 2 s in this test's driver.yaml) until the new tracker commands again.
 TEST_F(Faults, TrackerKilledAndRestarted) {
   write_file(dir_ / "mission.yaml", mission_text(8.0, 0.0, 0.0));
   write_file(dir_ / "driver.yaml", replace_line(slurp(dir_ / "driver.yaml"), "hover_hold: 0.5", "hover_hold: 2.0"));

@@ -70,13 +70,56 @@ TEST(DriverCore, StaleCommandLevelsAtHoverThenDescends) {
   EXPECT_EQ(driver->command_state(), sim::CommandState::kStaleHover);
   run_loop(*driver, nullptr, sink, 0.45);
   EXPECT_EQ(driver->command_state(), sim::CommandState::kStaleHover);
-  // Levelled during the hover hold.
+  // Levelled during the hover hold (the small drift the tilt caused needs only a slight lean).
   const Eigen::Vector3d zb = driver->simulator().state().q * Eigen::Vector3d::UnitZ();
   EXPECT_GT(zb.z(), std::cos(0.05));
   run_loop(*driver, nullptr, sink, 0.1);
   EXPECT_EQ(driver->command_state(), sim::CommandState::kStaleDescend);
   EXPECT_EQ(driver->stats().stale_episodes, 1u);
-  EXPECT_NEAR(driver->simulator().quadrotor().thrust_target(), veh.thrust_min_mps2, 1e-12);
+  // Then a controlled descent at land_speed, not a drop.
+  run_loop(*driver, nullptr, sink, 2.5);
+  EXPECT_NEAR(driver->simulator().state().v.z(), -o.failsafe.land_speed_mps, 0.05);
+  EXPECT_LT(driver->simulator().state().v.head<2>().norm(), 0.05);
+}
+
+// Commands stop while the vehicle flies at ~4 m/s: the failsafe brakes it to a hover within the
+// bound on its acceleration, then descends at land_speed.
+TEST(DriverCore, StaleCommandAtSpeedBrakesToAHover) {
+  const VehicleConfig veh;
+  sim::DriverOptions o = quiet_driver_options({0, 0, 5});
+  o.failsafe.hover_hold_s = 3.0;
+  auto driver = sim::DriverCore::create(veh, o, {});
+  ASSERT_TRUE(driver.ok());
+  LoopSink sink(nullptr);
+  sim::DriverCommand c;
+  c.thrust_mps2 = kGravity / std::cos(0.3);
+  for (int i = 0; i < 30; ++i) {  // pitch forward to 0.3 rad in 0.5 s, then hold it for 1 s
+    c.body_rates_radps = {0, i < 10 ? 0.6 : 0.0, 0};
+    driver->command(c);
+    run_loop(*driver, nullptr, sink, 0.05);
+  }
+  const double v0 = driver->simulator().state().v.x();
+  ASSERT_GT(v0, 3.0);
+  const Eigen::Vector3d p0 = driver->simulator().state().p;
+  double max_accel = 0;
+  Eigen::Vector3d v_prev = driver->simulator().state().v;
+  for (int i = 0; i < 60; ++i) {  // 3 s of no commands
+    run_loop(*driver, nullptr, sink, 0.05);
+    const Eigen::Vector3d v = driver->simulator().state().v;
+    max_accel = std::max(max_accel, (v - v_prev).head<2>().norm() / 0.05);
+    v_prev = v;
+  }
+  EXPECT_EQ(driver->command_state(), sim::CommandState::kStaleHover);
+  EXPECT_LT(driver->simulator().state().v.norm(), 0.1) << "braked to a hover";
+  // Stopping distance: v0²/(2 a_max) plus what the attitude needs to turn; no wild overshoot.
+  const double travelled = driver->simulator().state().p.x() - p0.x();
+  EXPECT_GT(travelled, 0.0);
+  EXPECT_LT(travelled, v0 * v0 / (2 * o.failsafe.brake_accel_max_mps2) + v0 * 0.6);
+  EXPECT_LT(max_accel, o.failsafe.brake_accel_max_mps2 * 1.5);
+  EXPECT_NEAR(driver->simulator().state().p.z(), p0.z(), 0.3) << "holds its height while braking";
+  run_loop(*driver, nullptr, sink, 3.0);
+  EXPECT_EQ(driver->command_state(), sim::CommandState::kStaleDescend);
+  EXPECT_NEAR(driver->simulator().state().v.z(), -o.failsafe.land_speed_mps, 0.05);
 }
 
 TEST(DriverCore, OptionsFromYamlRejectUnknownKeysAndReplay) {

@@ -1,5 +1,6 @@
 #include "tn/sim/driver_core.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tn::sim {
@@ -8,6 +9,9 @@ Status CommandFailsafeOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("command_timeout", command_timeout_s, Range::OpenClosed(0, 10), "s"));
   TN_RETURN_IF_ERROR(node.get("hover_hold", hover_hold_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(node.get("level_gain", level_gain_per_s, Range::OpenClosed(0, 50), "1/s"));
+  TN_RETURN_IF_ERROR(node.get("brake_gain", brake_gain_per_s, Range::OpenClosed(0, 20), "1/s"));
+  TN_RETURN_IF_ERROR(node.get("brake_accel_max", brake_accel_max_mps2, Range::OpenClosed(0, 9), "m/s^2"));
+  TN_RETURN_IF_ERROR(node.get("land_speed", land_speed_mps, Range::Closed(0, 3), "m/s"));
   return Status::Ok();
 }
 
@@ -121,17 +125,23 @@ QuadCommand DriverCore::effective_command() {
     q.thrust_mps2 = 0.0;
     q.motors_on = false;
   } else {
-    // Stale (or none yet): level the attitude; hover thrust for hover_hold_s, then thrust_min.
+    // Stale (or none yet): brake to a hover for hover_hold_s, then descend at land_speed; the
+    // desired acceleration sets the body z axis (levelled at rest) and the collective thrust.
     const bool hover = age_s <= opt_.failsafe.command_timeout_s + opt_.failsafe.hover_hold_s;
     st = hover ? CommandState::kStaleHover : CommandState::kStaleDescend;
     const QuadState& s = sim_.state();
+    const CommandFailsafeOptions& f = opt_.failsafe;
+    const Eigen::Vector3d v_ref(0.0, 0.0, hover ? 0.0 : -f.land_speed_mps);
+    Eigen::Vector3d a = -f.brake_gain_per_s * (s.v - v_ref);
+    if (a.norm() > f.brake_accel_max_mps2) a *= f.brake_accel_max_mps2 / a.norm();
+    const Eigen::Vector3d thrust_world = a + kGravity * Eigen::Vector3d::UnitZ();  // z > 0: |a| < g
+    const Eigen::Vector3d z_des = thrust_world.normalized();
     const Eigen::Vector3d zb_world = s.q * Eigen::Vector3d::UnitZ();
-    // Rotation taking body z to world z, expressed in body axes: ω = k · Rᵀ (z_b × e_z).
-    const Eigen::Vector3d axis_world = zb_world.cross(Eigen::Vector3d::UnitZ());
-    Eigen::Vector3d w = opt_.failsafe.level_gain_per_s * (s.q.conjugate() * axis_world);
+    // Rotation taking body z to z_des, expressed in body axes: ω = k · Rᵀ (z_b × z_des).
+    Eigen::Vector3d w = f.level_gain_per_s * (s.q.conjugate() * zb_world.cross(z_des));
     w.z() = 0.0;
     q.body_rates_radps = w;
-    q.thrust_mps2 = hover ? kGravity : vehicle_.thrust_min_mps2;
+    q.thrust_mps2 = std::clamp(thrust_world.dot(zb_world), vehicle_.thrust_min_mps2, vehicle_.thrust_max_mps2);
   }
   if ((st == CommandState::kStaleHover || st == CommandState::kStaleDescend) && command_state_ == CommandState::kLive)
     ++stats_.stale_episodes;

@@ -4,11 +4,14 @@
 // (apps/tn-driver) only moves data between this and DDS and paces it against the steady clock.
 //
 // Commands (what the tracker sends on tn/control) are held (zero-order hold at the physics rate)
-// until the next one. Failsafe, all in sim time since the last command arrived:
+// until the next one. Failsafe, all in sim time since the last command arrived, as a flight
+// controller's link-loss hold-then-land would fly it from its own state estimate (here the true state):
 //   age ≤ command_timeout_s                    the command as received;
-//   command_timeout_s < age ≤ + hover_hold_s   "level at hover": thrust g, body rates that level
-//                                              the attitude (rate = level_gain · tilt, yaw rate 0);
-//   later                                      "descend": thrust_min, still levelling.
+//   command_timeout_s < age ≤ + hover_hold_s   "brake to a hover": desired acceleration
+//                                              a = −brake_gain · v (|a| ≤ brake_accel_max), body z
+//                                              turned toward a + g·e_z (rate = level_gain · error,
+//                                              yaw rate 0), thrust its projection on body z;
+//   later                                      "descend": the same toward v = (0, 0, −land_speed).
 // Modes: RATES tracks (thrust, rates); IDLE holds thrust_min with zero rates; DISARMED and
 // EMERGENCY stop the motors (no thrust, no control torque: the vehicle falls).
 // Before the first command arrives the vehicle keeps its start state (the daemon keeps the sim
@@ -36,11 +39,15 @@
 namespace tn::sim {
 
 struct CommandFailsafeOptions {
-  double command_timeout_s = 0.1;  ///< A command older than this is stale [s sim], (0, 10].
-  double hover_hold_s = 0.5;       ///< Then level at hover thrust for at most this long [s sim], [0, 60].
-  double level_gain_per_s = 4.0;   ///< Levelling body-rate gain [1/s], (0, 50].
+  double command_timeout_s = 0.1;     ///< A command older than this is stale [s sim], (0, 10].
+  double hover_hold_s = 0.5;          ///< Then brake to a hover for at most this long [s sim], [0, 60].
+  double level_gain_per_s = 4.0;      ///< Attitude body-rate gain [1/s], (0, 50].
+  double brake_gain_per_s = 2.0;      ///< Velocity-error gain of the hold and the descent [1/s], (0, 20].
+  double brake_accel_max_mps2 = 4.0;  ///< Bound on the failsafe's desired acceleration [m/s^2], (0, 9].
+  double land_speed_mps = 0.5;        ///< Descent speed after the hold [m/s], [0, 3].
 
-  /// Keys: command_timeout [s], hover_hold [s], level_gain [1/s].
+  /// Keys: command_timeout [s], hover_hold [s], level_gain [1/s], brake_gain [1/s],
+  /// brake_accel_max [m/s^2], land_speed [m/s].
   Status load(const ConfigNode& node);
 };
 
