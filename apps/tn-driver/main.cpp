@@ -28,10 +28,6 @@
 #include <string>
 #include <thread>
 
-#if TN_HAVE_SYSTEMD
-#include <systemd/sd-daemon.h>
-#endif
-
 #include "args.hpp"
 #include "daemon_hooks.hpp"
 #include "recording.hpp"
@@ -54,15 +50,6 @@ namespace {
 namespace tt = tn::transport;
 using SteadyTime = std::chrono::steady_clock::time_point;
 constexpr const char* kNode = "tn-driver";
-
-/// systemd notification (READY=1, WATCHDOG=1, STOPPING=1, STATUS=...); a no-op outside systemd.
-void notify(const char* state) {
-#if TN_HAVE_SYSTEMD
-  sd_notify(0, state);
-#else
-  (void)state;
-#endif
-}
 
 int fail(int code, const tn::Status& s) {
   std::fprintf(stderr, "tn-driver: %s\n", s.message().c_str());
@@ -253,13 +240,13 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
   tn::log::info("backend replay: '", opt.replay_file, "': ", recs->size(), " samples (clock ", counts[1], ", imu ",
                 counts[2], ", odometry ", counts[3], ", ground truth ", counts[4], ", lidar ", counts[5],
                 "), rate_factor ", opt.rate_factor, ", first sample after ", opt.replay_start_delay_s, " s");
-  notify("READY=1");
+  tn::daemon::notify("READY=1");
   tn_msgs::Heartbeat hb;
   std::uint64_t hb_seq = 0, published = 0, errors = 0;
   auto heartbeat = [&](tn_msgs::NodeState state, tn::TimeNs t) {
     tt::fill_heartbeat(t, kNode, state, hb_seq++, tn::str("replay ", published, "/", recs->size()), hb);
     (void)hb_pub->publish(hb);
-    notify("WATCHDOG=1");
+    tn::daemon::notify("WATCHDOG=1");
   };
   const auto dur = [](double s) {
     return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s));
@@ -314,7 +301,7 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
       next_hb = std::max(next_hb + dur(opt.heartbeat_period_s), std::chrono::steady_clock::now());
     }
   }
-  notify("STOPPING=1");
+  tn::daemon::notify("STOPPING=1");
   heartbeat(tn_msgs::NODE_STATE_STOPPING, recs->back().stamp);
   (void)hb_pub->wait_for_acknowledgments(0.5);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let best-effort readers drain
@@ -468,13 +455,13 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(core->stats().commands));
     tt::fill_heartbeat(core->now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
-    notify("WATCHDOG=1");
+    tn::daemon::notify("WATCHDOG=1");
   };
   const auto hb_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(opt.heartbeat_period_s));
   SteadyTime next_hb = std::chrono::steady_clock::now();
 
-  notify("READY=1");
+  tn::daemon::notify("READY=1");
 
   // --- paused until the first command
   if (opt.wait_for_first_command) {
@@ -539,7 +526,7 @@ int main(int argc, char** argv) {
     }
     std::this_thread::sleep_until(std::min(wall_of(core->now() + h), wall_now + std::chrono::milliseconds(20)));
   }
-  notify("STOPPING=1");
+  tn::daemon::notify("STOPPING=1");
   heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
   if (recorder) {

@@ -31,10 +31,6 @@
 #include <string>
 #include <vector>
 
-#if TN_HAVE_SYSTEMD
-#include <systemd/sd-daemon.h>
-#endif
-
 #include "args.hpp"
 #include "daemon_hooks.hpp"
 #include "tn/control/tracker_core.hpp"
@@ -56,15 +52,6 @@ namespace {
 namespace tt = tn::transport;
 namespace tc = tn::control;
 constexpr const char* kNode = "tn-tracker";
-
-/// systemd notification (READY=1, WATCHDOG=1, STOPPING=1, STATUS=...); a no-op outside systemd.
-void notify(const char* state) {
-#if TN_HAVE_SYSTEMD
-  sd_notify(0, state);
-#else
-  (void)state;
-#endif
-}
 
 int fail(int code, const tn::Status& s) {
   std::fprintf(stderr, "tn-tracker: %s\n", s.message().c_str());
@@ -261,7 +248,7 @@ int main(int argc, char** argv) {
   if (opt.realtime.enabled)
     tn::log::info("realtime: SCHED_FIFO ", rt.fifo ? "on" : "refused", ", priority ", opt.realtime.priority);
 
-  notify("READY=1");
+  tn::daemon::notify("READY=1");
 
   // --- control loop
   tn_msgs::ControlCommand cmd_msg;
@@ -291,7 +278,7 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(odom_sub->stats().invalid));
     tt::fill_heartbeat(clock.now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
-    notify("WATCHDOG=1");
+    tn::daemon::notify("WATCHDOG=1");
   };
 
   tn::daemon::install_stall_hook();
@@ -399,7 +386,7 @@ int main(int argc, char** argv) {
       next_hb = std::max(next_hb + hb_period, wall);
     }
   }
-  notify("STOPPING=1");
+  tn::daemon::notify("STOPPING=1");
   send_heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
   const auto& st = core->stats();
