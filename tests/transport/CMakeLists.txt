@@ -21,4 +21,5 @@ tn_add_gtest(test_transport_processes
   TIMEOUT 180)
 # The children are the `tn` tool itself (the demo's code path).
 add_dependencies(test_transport_processes tn)
+target_include_directories(test_transport_processes PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
 target_compile_definitions(test_transport_processes PRIVATE TN_TOOL="$<TARGET_FILE:tn>")
