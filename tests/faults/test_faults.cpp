@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "summary_json.hpp"
 
 namespace tn::itest {
 namespace {
@@ -36,39 +37,6 @@ namespace fs = std::filesystem;
 using Steady = std::chrono::steady_clock;
 
 std::string slurp(const fs::path& p) { return ChildProcess::slurp(p.string()); }
-
-double json_number(const std::string& js, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(js, m, std::regex("\"" + key + "\": (-?[0-9.eE+-]+|null|true|false)"))) {
-    ADD_FAILURE() << "no \"" << key << "\" in " << js.substr(0, 2000);
-    return std::nan("");
-  }
-  const std::string v = m[1];
-  if (v == "true") return 1;
-  if (v == "false") return 0;
-  if (v == "null") return std::nan("");
-  return std::stod(v);
-}
-
-/// The text of a JSON array/object value (no nesting of the same bracket inside, enough here).
-std::string json_raw(const std::string& js, const std::string& key, char open, char close) {
-  const auto k = js.find("\"" + key + "\": " + open);
-  if (k == std::string::npos) return "";
-  int depth = 0;
-  for (std::size_t i = js.find(open, k); i < js.size(); ++i) {
-    if (js[i] == open) ++depth;
-    if (js[i] == close && --depth == 0) return js.substr(js.find(open, k), i - js.find(open, k) + 1);
-  }
-  return "";
-}
-
-std::vector<std::string> json_strings(const std::string& arr) {
-  std::vector<std::string> out;
-  const std::regex re("\"([^\"]*)\"");
-  for (auto it = std::sregex_iterator(arr.begin(), arr.end(), re); it != std::sregex_iterator(); ++it)
-    out.push_back((*it)[1]);
-  return out;
-}
 
 /// The number after `key` in a heartbeat detail string ("odom_invalid 12", "odom_invalid=12").
 double detail_number(const std::string& detail, const std::string& key) {

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "child_process.hpp"
+#include "summary_json.hpp"
 
 namespace tn::itest {
 namespace {
@@ -25,19 +26,6 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string slurp(const fs::path& p) { return ChildProcess::slurp(p.string()); }
-
-double json_number(const std::string& js, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(js, m, std::regex("\"" + key + "\": (-?[0-9.eE+-]+|null|true|false)"))) {
-    ADD_FAILURE() << "no \"" << key << "\" in " << js;
-    return std::nan("");
-  }
-  const std::string v = m[1];
-  if (v == "true") return 1;
-  if (v == "false") return 0;
-  if (v == "null") return std::nan("");
-  return std::stod(v);
-}
 
 /// config/driver.yaml with one line replaced (the line must exist).
 void write_variant(const fs::path& from, const fs::path& to, const std::string& old_line, const std::string& new_line) {
