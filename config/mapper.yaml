@@ -7,6 +7,8 @@ occupancy:
   min_range: 0.3                   # [m] nearer returns are self-hits, ignored
   ray_early_stop_cells: 0          # 0: exact Amanatides-Woo clearing on every ray
   recenter_distance: 0.5           # [m] slide the window only when the vehicle moved this far
+  surface_points: true             # send each occupied cell's mean return position (obstacle points
+                                   # on the surface, not at cell centres up to h*sqrt(3)/2 away)
 # T_body_sensor of the LiDAR: MUST equal the driver's `lidar.extrinsic` (sim) or the real mount.
 lidar_extrinsic:
   translation: [0.0, 0.0, 0.05]    # [m] sensor origin in the body frame FLU (driver: [0, 0, 0.05])

@@ -475,6 +475,7 @@ TEST(OccupancyPlanning, FromSnapshotRoundTripGivesIdenticalMaps) {
   r.lrm_dims = s.lrm_dims;
   r.lrm_occupied.assign(s.lrm_occupied.begin(), s.lrm_occupied.end());
   r.lrm_known.assign(s.lrm_known.begin(), s.lrm_known.end());
+  r.surface.assign(s.surface.begin(), s.surface.end());
   EXPECT_EQ(r.stamp, 1001);
   auto live = m.to_dual_map(VehicleConfig{});
   auto rebuilt = dual_map_from_snapshot(r, VehicleConfig{});
@@ -509,13 +510,73 @@ TEST(OccupancyPlanning, WallPointsLieInTheWallCells) {
   insert(m, o, wall_scan(o, 1.53));
   OccupancyPlanningOptions po;
   po.frontier_points = false;
+  po.surface_points = false;
   auto d = m.to_dual_map(VehicleConfig{}, po);
   ASSERT_TRUE(d.ok());
   ASSERT_GT(d->points.points().size(), 100u);
-  for (const V3& p : d->points.points()) EXPECT_NEAR(p.x(), 1.55, 1e-9);
+  for (const V3& p : d->points.points()) EXPECT_NEAR(p.x(), 1.55, 1e-9);  // cell centres
   // Free space in front of the wall is free in the planner's raw HRM; the wall is not.
   EXPECT_FALSE(d->hrm_raw.occupied(V3(0.5, 0.05, 0.05)));
   EXPECT_TRUE(d->hrm_raw.occupied(V3(1.55, 0.05, 0.05)));
+}
+
+// Surface points: each occupied cell's point is the mean of the returns that hit it, so a wall
+// off the cell centres is where it is, not up to half a cell nearer or farther.
+TEST(OccupancyPlanning, SurfacePointsLieOnTheWall) {
+  OccupancyMap m = make_map();
+  const V3 o(-1.2, 0.02, 0.01);
+  for (const double wall_x : {1.53, 1.512}) {
+    m.clear();
+    insert(m, o, wall_scan(o, wall_x));
+    insert(m, o, wall_scan(o, wall_x));
+    const OccupancySnapshot s = m.snapshot();
+    ASSERT_TRUE(s.validate().ok()) << s.validate().to_string();
+    std::size_t occ = 0;
+    for (auto w : s.occupied) occ += static_cast<std::size_t>(std::popcount(w));
+    EXPECT_EQ(s.surface.size(), 3 * occ);
+    OccupancyPlanningOptions po;
+    po.frontier_points = false;
+    auto d = dual_map_from_snapshot(s, VehicleConfig{}, po);
+    ASSERT_TRUE(d.ok());
+    ASSERT_EQ(d->points.points().size(), occ);
+    for (const V3& p : d->points.points()) {
+      EXPECT_NEAR(p.x(), wall_x, 0.1 / 254 + 1e-9);                      // on the plane (quantised)
+      EXPECT_TRUE(m.state(p) == CellState::kOccupied) << p.transpose();  // inside its own cell
+    }
+  }
+}
+
+TEST(OccupancyPlanning, SurfacePointsAreResetWithTheCellsAndCanBeOff) {
+  OccupancyOptions off = small_options();
+  off.surface_points = false;
+  OccupancyMap a = make_map(off);
+  const V3 o(-1.2, 0.02, 0.01);
+  insert(a, o, wall_scan(o, 1.53));
+  EXPECT_TRUE(a.snapshot().surface.empty());
+  // A slid-out-and-back region forgets its means with its log-odds.
+  OccupancyMap m = make_map();
+  insert(m, o, wall_scan(o, 1.53));
+  ASSERT_TRUE(m.slide_to(V3(-10, 0, 0)).ok());
+  ASSERT_TRUE(m.slide_to(V3(0, 0, 0)).ok());
+  insert(m, o, wall_scan(o, 1.512));
+  auto d = m.to_dual_map(VehicleConfig{}, OccupancyPlanningOptions{});
+  ASSERT_TRUE(d.ok());
+  OccupancySnapshot s = m.snapshot();
+  ASSERT_FALSE(s.surface.empty());
+  std::size_t on_wall = 0;
+  auto dd = dual_map_from_snapshot(s, VehicleConfig{}, [] {
+    OccupancyPlanningOptions p;
+    p.frontier_points = false;
+    return p;
+  }());
+  ASSERT_TRUE(dd.ok());
+  for (const V3& p : dd->points.points()) on_wall += std::abs(p.x() - 1.512) < 0.001;
+  EXPECT_EQ(on_wall, dd->points.points().size()) << "no trace of the wall at 1.53 from before the slide";
+  // Malformed surface arrays are rejected.
+  s.surface.pop_back();
+  EXPECT_FALSE(s.validate().ok());
+  s.surface.push_back(-128);
+  EXPECT_FALSE(s.validate().ok());
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 
 #include <limits>
 
+#include "tn/map/occupancy.hpp"
+#include "tn/transport/map_msgs.hpp"
 #include "tn/transport/validate.hpp"
 
 namespace tn::transport {
@@ -112,6 +114,47 @@ TEST(Validate, MapLayersMustHoldExactlyTheirCells) {
   bad = m;
   bad.header().frame_id("body");
   expect_invalid(bad, "tn/map", "header.frame_id");
+}
+
+// high_res_surface: none, or 3 octets in [0, 254] per occupied high_res cell.
+TEST(Validate, MapSurfaceHoldsThreeOctetsPerOccupiedCell) {
+  tn_msgs::OccupancyMap m;
+  m.header().frame_id("world");
+  m.high_res(layer(125, 125, 40, 0.08));
+  m.low_res(layer(40, 40, 13, 0.25));
+  m.high_res().occupied()[3] = 0b1011;  // 3 occupied cells
+  ASSERT_TRUE(validate(m).ok());
+  m.high_res_surface().assign(9, 127);
+  EXPECT_TRUE(validate(m).ok());
+  auto bad = m;
+  bad.high_res_surface().pop_back();
+  expect_invalid(bad, "tn/map", "high_res_surface");
+  bad = m;
+  bad.high_res_surface()[4] = 255;
+  expect_invalid(bad, "tn/map", "high_res_surface[4]");
+}
+
+// A mapper snapshot with surface points survives to_msg / from_msg exactly.
+TEST(MapMsg, SnapshotWithSurfaceRoundTrips) {
+  map::OccupancyOptions o;
+  o.window_size_m = Eigen::Vector3d(4, 4, 2);
+  o.resolution_m = 0.1;
+  o.lrm_resolution_m = 0.25;
+  auto occ = map::OccupancyMap::create(o);
+  ASSERT_TRUE(occ.ok());
+  map::PointCloud wall;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 20; ++j) wall.emplace_back(1.234, -1.0 + 0.05 * i + 0.013, -0.5 + 0.05 * j + 0.007);
+  ASSERT_TRUE(occ->insert_scan(Eigen::Vector3d(-1, 0, 0), wall, 5).ok());
+  const map::OccupancySnapshot s = occ->snapshot();
+  ASSERT_FALSE(s.surface.empty());
+  tn_msgs::OccupancyMap msg;
+  ASSERT_TRUE(to_msg(s, 1, Eigen::Vector3d::Zero(), msg).ok());
+  EXPECT_EQ(msg.high_res_surface().size(), s.surface.size());
+  auto back = from_msg(msg, "tn/map");
+  ASSERT_TRUE(back.ok()) << back.status().to_string();
+  EXPECT_EQ(back->surface, s.surface);
+  EXPECT_EQ(back->occupied, s.occupied);
 }
 
 TEST(Validate, MissionControlClock) {

@@ -81,6 +81,7 @@ Status OccupancyOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("clear_no_return", clear_no_return));
   TN_RETURN_IF_ERROR(node.get("ray_early_stop_cells", ray_early_stop_cells, Range::Closed(0, 1000)));
   TN_RETURN_IF_ERROR(node.get("recenter_distance", recenter_distance_m, Range::Closed(0, 100), "m"));
+  TN_RETURN_IF_ERROR(node.get("surface_points", surface_points));
   const Status s = validate();
   if (!s.ok()) return InvalidArgument(node.where(), ": ", s.message());
   return Status::Ok();
@@ -160,6 +161,15 @@ Status OccupancySnapshot::validate() const {
   };
   TN_RETURN_IF_ERROR(check(occupied, known, n, "HRM"));
   TN_RETURN_IF_ERROR(check(lrm_occupied, lrm_known, nl, "LRM"));
+  if (!surface.empty()) {
+    std::size_t occ = 0;
+    for (std::uint64_t word : occupied) occ += static_cast<std::size_t>(std::popcount(word));
+    if (surface.size() != 3 * occ)
+      return InvalidArgument(w, "surface holds ", surface.size(), " values; 3 per occupied HRM cell = ", 3 * occ,
+                             " expected (or none)");
+    for (std::int8_t q : surface)
+      if (q == -128) return InvalidArgument(w, "surface value -128 is outside [-127, 127]");
+  }
   return Status::Ok();
 }
 
@@ -204,6 +214,10 @@ Expected<OccupancyMap> OccupancyMap::create(const OccupancyOptions& options, con
     m.sz_[i] = static_cast<std::size_t>(i >> 2) * nb.x() * nb.y() * 64 + (i & 3) * 16;
   const std::size_t bricks = static_cast<std::size_t>(nb.x()) * nb.y() * nb.z();
   m.cells_.assign(bricks * 64, kUnknown);
+  if (options.surface_points) {
+    m.surf_.assign(bricks * 64 * 3, 0);
+    m.surf_n_.assign(bricks * 64, 0);
+  }
   m.touched_.assign(bricks, 0);
   m.hit_.assign(bricks, 0);
   if (!center.allFinite() || center.cwiseAbs().maxCoeff() > kMaxCoord)
@@ -224,7 +238,25 @@ void OccupancyMap::rebuild_wrap_tables() {
   for (int i = 0; i < dims_.z(); ++i) wz_[i] = sz_[mod(static_cast<long long>(origin_cell_.z()) + i, N.z())];
 }
 
-void OccupancyMap::clear() { std::fill(cells_.begin(), cells_.end(), kUnknown); }
+void OccupancyMap::clear() {
+  std::fill(cells_.begin(), cells_.end(), kUnknown);
+  std::fill(surf_n_.begin(), surf_n_.end(), 0);
+}
+
+namespace {
+constexpr int kSurfaceWindow = 8;  // the mean follows the last ~8 hits (a moved obstacle, new views)
+}  // namespace
+
+void OccupancyMap::add_surface_sample(std::size_t l, const Eigen::Vector3d& p, const Eigen::Vector3i& local) {
+  std::uint8_t& n = surf_n_[l];
+  if (n < kSurfaceWindow) ++n;
+  std::int8_t* m = surf_.data() + 3 * l;
+  for (int a = 0; a < 3; ++a) {
+    const double u = std::clamp(p[a] * inv_res_ - (origin_cell_[a] + local[a]), 0.0, 1.0);
+    const double x = u * 254.0 - 127.0;
+    m[a] = static_cast<std::int8_t>(std::clamp(std::lround(m[a] + (x - m[a]) / n), -127L, 127L));
+  }
+}
 
 bool OccupancyMap::local_cell(const Eigen::Vector3d& p, Eigen::Vector3i& local) const {
   if (!p.allFinite()) return false;
@@ -415,6 +447,7 @@ Expected<ScanInsertStats> OccupancyMap::insert_scan(const Eigen::Vector3d& senso
     if (!local_cell(p, c)) continue;
     ++st.hits;
     const std::size_t l = storage_index(c);
+    if (!surf_n_.empty()) add_surface_sample(l, p, c);
     if (get_bit(touched_, l)) continue;
     set_bit(touched_, l);
     set_bit(hit_, l);
@@ -469,6 +502,9 @@ void OccupancyMap::reset_slab(int axis, int first, int count) {
     const std::size_t base = ta[(first + k) % storage_dims_[axis]];
     for (const std::size_t c : tc)
       for (const std::size_t b : tb) cells[base + b + c] = kUnknown;
+    if (!surf_n_.empty())
+      for (const std::size_t c : tc)
+        for (const std::size_t b : tb) surf_n_[base + b + c] = 0;
   }
 }
 
@@ -516,6 +552,8 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
   const std::size_t n = static_cast<std::size_t>(nx) * ny * nz;
   out.occupied.assign(words_for(n), 0);
   out.known.assign(words_for(n), 0);
+  out.surface.clear();
+  const bool surface = !surf_n_.empty();
   out.lrm_resolution_m = opt_.lrm_resolution_m;
   out.lrm_dims = grid_dims(out.origin, out.max_corner(), opt_.lrm_resolution_m);
   const int mx = out.lrm_dims.x(), my = out.lrm_dims.y(), mz = out.lrm_dims.z();
@@ -545,6 +583,13 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
         row_[x] = st;
         kw |= static_cast<std::uint64_t>(st != 1) << nb;
         ow |= static_cast<std::uint64_t>(st == 2) << nb;
+        if (surface && st == 2) {
+          const std::size_t l = wz_[z] + wy_[y] + wx_[x];
+          const std::int8_t* q = surf_.data() + 3 * l;
+          const bool seen = surf_n_[l] != 0;
+          out.surface.insert(out.surface.end(), {seen ? q[0] : std::int8_t{0}, seen ? q[1] : std::int8_t{0},
+                                                 seen ? q[2] : std::int8_t{0}});
+        }
         if (++nb == 64) {
           out.known[wi] = kw;
           out.occupied[wi] = ow;
@@ -673,7 +718,18 @@ Expected<DualMap> dual_map_from_snapshot(const OccupancySnapshot& s, const Vehic
   m.lrm = m.lrm_raw.inflated(d.inflation_cells);
 
   PointCloud pts;
-  push_centers(s.occupied, s.dims, s.origin, s.resolution_m, pts);
+  if (options.surface_points && !s.surface.empty()) {
+    // The occupied cells' surface points: centre + q/254 of a cell per axis.
+    const std::size_t before = pts.size();
+    push_centers(s.occupied, s.dims, s.origin, s.resolution_m, pts);
+    const double k = s.resolution_m / 254.0;
+    for (std::size_t i = before; i < pts.size(); ++i) {
+      const std::int8_t* q = s.surface.data() + 3 * (i - before);
+      pts[i] += Eigen::Vector3d(q[0], q[1], q[2]) * k;
+    }
+  } else {
+    push_centers(s.occupied, s.dims, s.origin, s.resolution_m, pts);
+  }
   if (options.frontier_points) {
     // Unknown cells with a face neighbour that is free: shift the free bits by ±1 cell per axis,
     // masking cells on the faces that would wrap into the next row / plane.

@@ -40,6 +40,9 @@ Status to_msg(const map::OccupancySnapshot& s, std::uint64_t map_seq, const Eige
   out.window_center().z(window_center.z());
   fill_layer(out.high_res(), s.origin, s.resolution_m, s.dims, s.occupied, s.known);
   fill_layer(out.low_res(), s.origin, s.lrm_resolution_m, s.lrm_dims, s.lrm_occupied, s.lrm_known);
+  auto& surf = out.high_res_surface();
+  surf.resize(s.surface.size());
+  for (std::size_t i = 0; i < s.surface.size(); ++i) surf[i] = static_cast<std::uint8_t>(s.surface[i] + 127);
   return Status::Ok();
 }
 
@@ -70,6 +73,10 @@ Expected<map::OccupancySnapshot> from_msg(const tn_msgs::OccupancyMap& msg, std:
   s.known = hi.known();
   s.lrm_occupied = lo.occupied();
   s.lrm_known = lo.known();
+  const auto& surf = msg.high_res_surface();
+  s.surface.resize(surf.size());
+  for (std::size_t i = 0; i < surf.size(); ++i)
+    s.surface[i] = static_cast<std::int8_t>(static_cast<int>(surf[i]) - 127);
   Status v = s.validate();
   if (!v.ok()) return InvalidArgument(topic, ": ", v.message());
   return s;

@@ -1,5 +1,6 @@
 #include "tn/transport/validate.hpp"
 
+#include <bit>
 #include <cmath>
 #include <string>
 
@@ -98,7 +99,18 @@ Status validate(const tn_msgs::OccupancyMap& msg, std::string_view topic) {
   TN_RETURN_IF_ERROR(check_frame(topic, msg.header(), "world"));
   TN_RETURN_IF_ERROR(check_vec(topic, "window_center", msg.window_center()));
   TN_RETURN_IF_ERROR(check_layer(topic, "high_res", msg.high_res()));
-  return check_layer(topic, "low_res", msg.low_res());
+  TN_RETURN_IF_ERROR(check_layer(topic, "low_res", msg.low_res()));
+  const auto& surf = msg.high_res_surface();
+  if (!surf.empty()) {
+    std::size_t occ = 0;
+    for (std::uint64_t w : msg.high_res().occupied()) occ += static_cast<std::size_t>(std::popcount(w));
+    if (surf.size() != 3 * occ)
+      return InvalidArgument(topic, ": high_res_surface has ", surf.size(),
+                             " octets; 3 per occupied high_res cell = ", 3 * occ, " expected (or none)");
+    for (std::size_t i = 0; i < surf.size(); ++i)
+      if (surf[i] == 255) return InvalidArgument(topic, ": high_res_surface[", i, "] = 255 is outside [0, 254]");
+  }
+  return Status::Ok();
 }
 
 Status validate(const tn_msgs::Mission& msg, std::string_view topic) {

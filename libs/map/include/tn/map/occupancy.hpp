@@ -63,11 +63,17 @@ struct OccupancyOptions {
   /// slide_to() moves the window only when the requested centre is farther than this (Chebyshev,
   /// [m], [0, 100]) from the window's centre; 0 recentres whenever the centre cell changes.
   double recenter_distance_m = 0.0;
-  std::size_t max_cells = 64'000'000;  ///< Refuse larger windows (memory guard: 1 byte + 1 bit per cell).
+  /// Keep per cell the running mean of the returns that hit it (3 bytes + a count per cell), sent
+  /// with the snapshot as the occupied cells' surface points: a return-weighted position inside the
+  /// cell instead of its centre, so obstacle points sit on the surface, not up to h·√3/2 from it.
+  bool surface_points = true;
+  std::size_t max_cells =
+      64'000'000;  ///< Refuse larger windows (memory guard: 1 byte + 1 bit per cell, + 4 bytes with surface_points).
 
   /// Keys: window_size [m] ([x, y, z]), resolution, lrm_resolution [m], log_odds_hit, log_odds_miss,
   /// log_odds_min, log_odds_max, occupied_threshold, free_threshold, range_cap, min_range [m],
-  /// clear_no_return, ray_early_stop_cells, recenter_distance [m]. Checks the cross-field relations too.
+  /// clear_no_return, ray_early_stop_cells, recenter_distance [m], surface_points. Checks the
+  /// cross-field relations too.
   Status load(const ConfigNode& node);
   /// The ranges and relations documented above; messages name the field.
   Status validate() const;
@@ -94,9 +100,13 @@ struct OccupancySnapshot {
   Eigen::Vector3i lrm_dims = Eigen::Vector3i::Zero();     ///< ceil(dims·h / r) per axis.
   std::vector<std::uint64_t> lrm_occupied;
   std::vector<std::uint64_t> lrm_known;
+  /// Empty, or 3 per occupied HRM cell in the order of its bit l: the mean position of the returns
+  /// that hit the cell, per axis q ∈ [-127, 127] for origin + (cell + 0.5 + q / 254)·h (0: centre).
+  std::vector<std::int8_t> surface;
 
   Eigen::Vector3d max_corner() const { return origin + dims.cast<double>() * resolution_m; }
-  /// Consistent sizes, finite positive resolutions, occupied ⊆ known, zero tail bits, lrm_dims right.
+  /// Consistent sizes, finite positive resolutions, occupied ⊆ known, zero tail bits, lrm_dims right,
+  /// `surface` empty or 3 per occupied cell with no -128.
   Status validate() const;
   /// State of HRM cell (x, y, z); UNKNOWN outside the window.
   CellState state(const Eigen::Vector3i& cell) const;
@@ -111,6 +121,9 @@ struct OccupancyPlanningOptions {
   /// point index, so that corridors and the verifier, which only see points, cannot leave known free
   /// space unnoticed (any path from free into unknown space enters such a cell).
   bool frontier_points = true;
+  /// Occupied cells' obstacle points at the snapshot's surface positions (the mean return in the
+  /// cell) when it carries them; else, or when false, at the cell centres.
+  bool surface_points = true;
 };
 
 /// Every point of a cell lies within this distance [m] of its centre: h·√3/2 (≈ 0.069 m for
@@ -120,8 +133,9 @@ inline double snapshot_covering_radius(double resolution_m) { return resolution_
 
 /// The planner's DualMap from snapshot bits alone (a restarted planner gets the whole map from one
 /// sample). bounds = the window; hrm_raw / lrm_raw = occupied OR unknown (unknown is conservatively
-/// occupied for planning); hrm / lrm = those inflated by dual.inflation_cells; points = centres of
-/// the occupied HRM cells (plus the frontier, see OccupancyPlanningOptions). Outside the window the
+/// occupied for planning); hrm / lrm = those inflated by dual.inflation_cells; points = one per
+/// occupied HRM cell, at its surface point or centre (plus the frontier's centres, see
+/// OccupancyPlanningOptions). Outside the window the
 /// grids count as occupied, as every VoxelGrid does. Fails on an invalid snapshot or options.
 /// Note: DualMap's LRM convention wants r ≥ the body radius; that is the caller's choice of r.
 Expected<DualMap> dual_map_from_snapshot(const OccupancySnapshot& snapshot, const VehicleConfig& vehicle,
@@ -198,6 +212,7 @@ class OccupancyMap {
   void cast_ray(const Eigen::Vector3d& o, const Eigen::Vector3d& e, bool skip_first, bool skip_last, bool early_stop,
                 ScanInsertStats& st);
   void reset_slab(int axis, int first_storage, int count);
+  void add_surface_sample(std::size_t storage, const Eigen::Vector3d& p, const Eigen::Vector3i& local);
 
   OccupancyOptions opt_;
   double inv_res_ = 1.0;
@@ -210,7 +225,11 @@ class OccupancyMap {
   // of 64 bytes (one cache line), so a ray touches ~4× fewer lines; a brick's 64 "touched" flags are
   // one word. Storage cells outside the window are always unknown.
   Eigen::Vector3i storage_dims_ = Eigen::Vector3i::Zero();
-  std::vector<std::int8_t> cells_;         // kUnknown = -128
+  std::vector<std::int8_t> cells_;  // kUnknown = -128
+  // surface_points: per storage cell the running mean (3 × int8, q = u·254 − 127 for the position u
+  // ∈ [0, 1) inside the cell) of the returns that hit it, over the last ≤ kSurfaceWindow hits.
+  std::vector<std::int8_t> surf_;
+  std::vector<std::uint8_t> surf_n_;
   std::vector<std::uint64_t> touched_;     // per-scan scratch, one word per brick: cell already updated
   std::vector<std::uint64_t> hit_;         // per-scan scratch, one word per brick: cell updated as a hit
   std::vector<std::size_t> sx_, sy_, sz_;  // storage coordinate → offset contribution, per axis

@@ -112,9 +112,10 @@ struct RecedingOptions {
   double stop_speed_mps = 0.3;  ///< Goal reached only below this speed [m/s], (0, 10].
   bool frontier_points = true;  ///< OccupancyPlanningOptions::frontier_points of the planning map.
   /// Raise the planner's verifier margin (and with it the corridor margin) to at least the HRM
-  /// cell's covering radius h·√3/2: the map's obstacle points are cell centres, so only then is a
-  /// verified plan clear of every occupied CELL. Off by default: with h = 0.08 it costs 3 cm per
-  /// side in a gap, and cell quantisation can already make a 0.36 m gap look 0.28 m wide.
+  /// cell's covering radius h·√3/2, so that a verified plan is clear of every occupied CELL even
+  /// where the obstacle points are cell centres. Off by default: the mapper sends each occupied
+  /// cell's mean return position (surface points, on the surface itself; at a convex edge within
+  /// ~h·√2/4 of it), and with h = 0.08 the covering radius would cost 3 cm per side in a gap.
   bool verify_cell_margin = false;
 
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
