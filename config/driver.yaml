@@ -20,9 +20,9 @@ max_lag: 0.1                 # [s] wall; further behind the paced schedule, the 
 failsafe:
   command_timeout: 0.1       # [s] sim: a command older than this is stale
   hover_hold: 0.5            # [s] sim: then brake to a hover for at most this, then descend
-  level_gain: 4.0            # [1/s] attitude body-rate gain while stale
-  brake_gain: 2.0            # [1/s] velocity-error gain of the brake and the descent
-  brake_accel_max: 4.0       # [m/s^2] bound on the failsafe's desired acceleration, (0, 9]
+  level_gain: 10.0           # [1/s] attitude body-rate gain while stale
+  brake_gain: 3.0            # [1/s] velocity-error gain of the brake and the descent
+  brake_accel_max: 6.0       # [m/s^2] bound on the failsafe's desired acceleration, (0, 9]
   land_speed: 0.5            # [m/s] descent speed after the hold
 realtime:
   enabled: false             # SCHED_FIFO for the sim loop (tracker 80 > driver 70 > planner 60 > mapper 50)

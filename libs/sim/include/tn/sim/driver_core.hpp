@@ -41,9 +41,9 @@ namespace tn::sim {
 struct CommandFailsafeOptions {
   double command_timeout_s = 0.1;     ///< A command older than this is stale [s sim], (0, 10].
   double hover_hold_s = 0.5;          ///< Then brake to a hover for at most this long [s sim], [0, 60].
-  double level_gain_per_s = 4.0;      ///< Attitude body-rate gain [1/s], (0, 50].
-  double brake_gain_per_s = 2.0;      ///< Velocity-error gain of the hold and the descent [1/s], (0, 20].
-  double brake_accel_max_mps2 = 4.0;  ///< Bound on the failsafe's desired acceleration [m/s^2], (0, 9].
+  double level_gain_per_s = 10.0;     ///< Attitude body-rate gain [1/s], (0, 50] (an FC attitude loop).
+  double brake_gain_per_s = 3.0;      ///< Velocity-error gain of the hold and the descent [1/s], (0, 20].
+  double brake_accel_max_mps2 = 6.0;  ///< Bound on the failsafe's desired acceleration [m/s^2], (0, 9].
   double land_speed_mps = 0.5;        ///< Descent speed after the hold [m/s], [0, 3].
 
   /// Keys: command_timeout [s], hover_hold [s], level_gain [1/s], brake_gain [1/s],
