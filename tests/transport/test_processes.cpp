@@ -2,11 +2,8 @@
 // over shared memory on a test-specific domain. What arrived is compared field by field with what
 // was sent (both write canonical dumps). Also: receiver timeout, SIGTERM teardown (no
 // /dev/shm/fastrtps_port* of the test domain left behind), bad profile files on the command line.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>

@@ -584,11 +584,9 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
         kw |= static_cast<std::uint64_t>(st != 1) << nb;
         ow |= static_cast<std::uint64_t>(st == 2) << nb;
         if (surface && st == 2) {
-          const std::size_t l = wz_[z] + wy_[y] + wx_[x];
-          const std::int8_t* q = surf_.data() + 3 * l;
-          const bool seen = surf_n_[l] != 0;
-          out.surface.insert(out.surface.end(), {seen ? q[0] : std::int8_t{0}, seen ? q[1] : std::int8_t{0},
-                                                 seen ? q[2] : std::int8_t{0}});
+          // Occupied means hit since the cell was last reset, so its mean is set (surf_n_ ≥ 1).
+          const std::int8_t* q = surf_.data() + 3 * (wz_[z] + wy_[y] + wx_[x]);
+          out.surface.insert(out.surface.end(), q, q + 3);
         }
         if (++nb == 64) {
           out.known[wi] = kw;
@@ -718,17 +716,14 @@ Expected<DualMap> dual_map_from_snapshot(const OccupancySnapshot& s, const Vehic
   m.lrm = m.lrm_raw.inflated(d.inflation_cells);
 
   PointCloud pts;
+  push_centers(s.occupied, s.dims, s.origin, s.resolution_m, pts);
   if (options.surface_points && !s.surface.empty()) {
-    // The occupied cells' surface points: centre + q/254 of a cell per axis.
-    const std::size_t before = pts.size();
-    push_centers(s.occupied, s.dims, s.origin, s.resolution_m, pts);
+    // The occupied cells' surface points (same order as their bits): centre + q/254 of a cell per axis.
     const double k = s.resolution_m / 254.0;
-    for (std::size_t i = before; i < pts.size(); ++i) {
-      const std::int8_t* q = s.surface.data() + 3 * (i - before);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const std::int8_t* q = s.surface.data() + 3 * i;
       pts[i] += Eigen::Vector3d(q[0], q[1], q[2]) * k;
     }
-  } else {
-    push_centers(s.occupied, s.dims, s.origin, s.resolution_m, pts);
   }
   if (options.frontier_points) {
     // Unknown cells with a face neighbour that is free: shift the free bits by ±1 cell per axis,
