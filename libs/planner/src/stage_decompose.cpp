@@ -42,6 +42,12 @@ Expected<search::MrDecision> search_segment(Context& ctx, search::MrSearch& mr, 
     so.wall_cap_s = std::min(ctx.opts.search.wall_cap_s, std::max(1e-3, ctx.remaining_s()));
     TN_RETURN_IF_ERROR(mr.set_options(so).with_context("search options"));
     auto dec = mr.search(ctx.maps.hrm, ctx.maps.lrm, seg.s, seg.e);
+    if (dec)
+      log::debug("search (", seg.s.transpose(), ") -> (", seg.e.transpose(), ") margin ", so.window_margin_m, ": ",
+                 search::to_string(dec->winner), " in ", 1e3 * dec->total_time_s, " ms; LRS ",
+                 search::to_string(dec->lrs.outcome), " ", dec->lrs.expanded, " exp ", 1e3 * dec->lrs.time_s,
+                 " ms; HRS ", search::to_string(dec->hrs.outcome), " ", dec->hrs.expanded, " exp ",
+                 1e3 * dec->hrs.time_s, " ms");
     if (!dec || dec->winner != search::Winner::kNone) return dec;
     const bool window_bound =
         dec->lrs.reason == search::FailReason::kExhausted || dec->hrs.reason == search::FailReason::kExhausted;

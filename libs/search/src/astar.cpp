@@ -1,10 +1,41 @@
 #include "tn/search/astar.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
 
 namespace tn::search {
+
+namespace detail {
+
+namespace {
+constexpr std::size_t kMapThreshold = std::size_t{1} << 20;  // [bytes] mmap from here on
+}
+
+void* zeroed_alloc(std::size_t bytes) {
+  if (bytes >= kMapThreshold) {
+    void* p = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    return p;
+  }
+  void* p = std::calloc(bytes, 1);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+
+void zeroed_free(void* p, std::size_t bytes) {
+  if (bytes >= kMapThreshold) {
+    ::munmap(p, bytes);
+  } else {
+    std::free(p);
+  }
+}
+
+}  // namespace detail
 
 namespace {
 
@@ -108,12 +139,12 @@ void AStar::reserve(std::size_t max_window_cells, std::size_t max_path_cells) {
 
 void AStar::grow(std::size_t cells) {
   if (stamp_.size() < cells) {
-    stamp_.assign(cells, 0);
+    stamp_.reset(cells);
     generation_ = 0;  // all stamps invalid again
-    g_.resize(cells);
-    heap_pos_.resize(cells);
-    parent_move_.resize(cells);
-    heap_.resize(cells);
+    g_.reset(cells);
+    heap_pos_.reset(cells);
+    parent_move_.reset(cells);
+    heap_.reset(cells);
   }
   const std::size_t words = (cells + 63) / 64;
   if (closed_.size() < words) closed_.resize(words);

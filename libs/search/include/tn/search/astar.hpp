@@ -88,6 +88,55 @@ struct StepResult {
   bool failed() const { return state == SearchState::kFailed; }
 };
 
+namespace detail {
+
+/// A zero-initialised array of trivially copyable T whose pages are only touched when written:
+/// large blocks come straight from the OS (anonymous mmap, zero pages on demand), small ones
+/// from calloc. Move-only; `reset(n)` discards the contents.
+void* zeroed_alloc(std::size_t bytes);
+void zeroed_free(void* p, std::size_t bytes);
+
+template <typename T>
+class ZeroedArray {
+ public:
+  ZeroedArray() = default;
+  ZeroedArray(const ZeroedArray&) = delete;
+  ZeroedArray& operator=(const ZeroedArray&) = delete;
+  ZeroedArray(ZeroedArray&& o) noexcept : p_(o.p_), n_(o.n_) { o.p_ = nullptr, o.n_ = 0; }
+  ZeroedArray& operator=(ZeroedArray&& o) noexcept {
+    if (this != &o) {
+      release();
+      p_ = o.p_, n_ = o.n_;
+      o.p_ = nullptr, o.n_ = 0;
+    }
+    return *this;
+  }
+  ~ZeroedArray() { release(); }
+  /// n zeroed elements (the old contents are dropped). Throws std::bad_alloc.
+  void reset(std::size_t n) {
+    release();
+    if (n == 0) return;
+    p_ = static_cast<T*>(zeroed_alloc(n * sizeof(T)));
+    n_ = n;
+  }
+  std::size_t size() const { return n_; }
+  T* begin() { return p_; }
+  T* end() { return p_ + n_; }
+  T& operator[](std::size_t i) { return p_[i]; }
+  const T& operator[](std::size_t i) const { return p_[i]; }
+
+ private:
+  void release() {
+    if (p_ != nullptr) zeroed_free(p_, n_ * sizeof(T));
+    p_ = nullptr;
+    n_ = 0;
+  }
+  T* p_ = nullptr;
+  std::size_t n_ = 0;
+};
+
+}  // namespace detail
+
 class AStar {
  public:
   /// Fixed-point units per cell edge.
@@ -182,12 +231,15 @@ class AStar {
 
   // Per-cell storage (capacity ≥ ncells_), valid where stamp_[c] == generation_.
   std::uint32_t generation_ = 0;
-  std::vector<std::uint32_t> stamp_;
-  std::vector<std::int64_t> g_;
-  std::vector<std::uint32_t> heap_pos_;
-  std::vector<std::uint8_t> parent_move_;
-  std::vector<std::uint64_t> closed_;  // bitmap
-  std::vector<HeapEntry> heap_;        // binary min-heap storage, heap_size_ entries used
+  // Lazily zeroed: a window's arrays are mapped, not written, when they grow, so that a search pays
+  // for the cells it touches and not for its window (Office: a 0.3 M-cell window cost ~25 ms of
+  // page faults and memset per plan while its search touched a few thousand cells).
+  detail::ZeroedArray<std::uint32_t> stamp_;
+  detail::ZeroedArray<std::int64_t> g_;
+  detail::ZeroedArray<std::uint32_t> heap_pos_;
+  detail::ZeroedArray<std::uint8_t> parent_move_;
+  std::vector<std::uint64_t> closed_;    // bitmap
+  detail::ZeroedArray<HeapEntry> heap_;  // binary min-heap storage, heap_size_ entries used
   std::size_t heap_size_ = 0;
 
   // Neighbour tables for the current window: local and global linear offsets, move class.
