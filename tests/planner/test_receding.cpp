@@ -511,12 +511,14 @@ TEST(PlannerNode, PublishesVerifiedPlansWithIncreasingIdsAndReportsTheGoalOnce) 
   EXPECT_NE(node.heartbeat_detail().find("goal_reached"), std::string::npos) << node.heartbeat_detail();
 }
 
-TEST(PlannerNode, APlanFinishedAfterItsStartTimeIsNeitherCommittedNorPublished) {
+TEST(PlannerNode, ALatePlanFromRestStartsWhenDoneALateReplanInFlightIsNotCommitted) {
   World w;
   JumpingClock clock(tn::s_to_ns(1.0));
   clock.quiet = 0;
   clock.jump = tn::s_to_ns(0.5);  // planning "takes" 0.5 s on the tn clock; expected: 0.1 s
-  auto node_or = tn::planner::PlannerNode::create(w.vehicle, w.planner, options(), clock, 0);
+  RecedingOptions ro = options();
+  ro.horizon_m = 3.0;  // a local goal short of the mission's goal: the flight goes on replanning
+  auto node_or = tn::planner::PlannerNode::create(w.vehicle, w.planner, ro, clock, 0);
   ASSERT_TRUE(node_or.ok());
   tn::planner::PlannerNode& node = **node_or;
   tn::planner::PlannerNodeInputs in;
@@ -524,12 +526,45 @@ TEST(PlannerNode, APlanFinishedAfterItsStartTimeIsNeitherCommittedNorPublished) 
   in.map = planning_map_of(w);
   in.odometry = at_rest(Vector3d(1, 0, 1.5));
   auto out = node.tick(std::move(in), tn::s_to_ns(1.0));
-  EXPECT_FALSE(out.plan);
-  ASSERT_EQ(out.status.size(), 1u);
-  EXPECT_EQ(out.status[0].state, tn::planner::NodeStatus::State::kFailed);
-  EXPECT_NE(out.status[0].reason.find("after its start time"), std::string::npos) << out.status[0].reason;
-  EXPECT_FALSE(node.receding().has_committed());
+  // From rest, with the vehicle holding still: as valid when it is done; it starts then.
+  ASSERT_TRUE(out.plan) << (out.status.empty() ? "no status" : out.status.front().reason);
+  EXPECT_GE(out.plan->start_time_ns, tn::s_to_ns(1.5));
+  EXPECT_TRUE(node.receding().has_committed());
+  EXPECT_EQ(node.receding().late_plans(), 0u);
+  const std::uint64_t first = out.plan->plan_id;
+  const TimeNs t0 = out.plan->start_time_ns;
+  const tn::traj::Trajectory plan = out.plan->traj;
+  // In flight (on the plan, moving), a replan that takes 0.5 s is not committed.
+  clock.jump = 0;
+  TimeNs t = t0;
+  bool late_seen = false;
+  for (int i = 0; i < 40 && !late_seen; ++i) {
+    t += tn::s_to_ns(0.05);
+    clock.set(t);
+    const double tp = tn::ns_to_s(t - t0);
+    tn::planner::PlannerNodeInputs step;
+    if (tp > 0.3) {
+      clock.jump = tn::s_to_ns(0.5);
+      step.map = planning_map_of(w);  // a new map: a replan is due
+    }
+    step.odometry = plan.state(std::min(plan.duration(), tp));
+    step.odometry_stamp_ns = t;
+    auto o = node.tick(std::move(step), t);
+    clock.jump = 0;
+    for (const auto& st : o.status) {
+      if (st.reason.find("after its start time") == std::string::npos) continue;
+      late_seen = true;
+      EXPECT_EQ(st.state, tn::planner::NodeStatus::State::kFailed);
+      EXPECT_FALSE(o.plan);
+    }
+    if (!late_seen && o.plan) {
+      EXPECT_LT(tn::ns_to_s(t - t0), 0.3) << "a plan was committed from a moving state";
+    }
+  }
+  EXPECT_TRUE(late_seen);
   EXPECT_EQ(node.receding().late_plans(), 1u);
+  EXPECT_TRUE(node.receding().has_committed());
+  EXPECT_EQ(node.receding().committed_plan_id(), first);  // plan ids: base 0 + the attempt number
 }
 
 TEST(PlannerNode, WithoutACommittedPlanItWaitsForTheVehicleToComeToRest) {

@@ -863,6 +863,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
         traj::max_turning_within(traj::resample_by_length(out.result.traj, 0.05), opt_.loop_window_m);
     if (turning > opt_.max_turning_deg * M_PI / 180.0) {
       ++loops_rejected_;
+      dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "loop");
       return fail(str("the plan loops: its path turns ", turning * 180.0 / M_PI, " deg within ", opt_.loop_window_m,
                       " m (at most ", opt_.max_turning_deg, ")"));
     }
@@ -891,7 +892,16 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   if (clock_ != nullptr) {
     const TimeNs done = clock_->now();
     report_latency(ns_to_s(done - now));
-    if (done > out.start_time_ns + s_to_ns(opt_.late_tolerance_s)) {
+    // A plan from rest where the vehicle holds still (no committed plan yet, or the committed one
+    // ends at that state before this one's start time) is as valid when it is done: it starts then
+    // (the first plan of every flight used to be thrown away for taking 0.1-0.2 s of tn clock).
+    const bool from_rest = out.start.v.norm() < 1e-6 && out.start.a.norm() < 1e-6 && out.start.j.norm() < 1e-6 &&
+                           committed_finished(out.start_time_ns);
+    if (done > out.start_time_ns + s_to_ns(opt_.late_tolerance_s) && from_rest) {
+      log::debug("receding: plan ", out.plan_id, " from rest finished ", ns_to_s(done - out.start_time_ns),
+                 " s after its start time: starts when done");
+      out.start_time_ns = done + s_to_ns(opt_.late_tolerance_s);
+    } else if (done > out.start_time_ns + s_to_ns(opt_.late_tolerance_s)) {
       ++late_;
       out.late = true;
       return fail(str("plan finished ", ns_to_s(done - out.start_time_ns), " s after its start time (planning took ",
