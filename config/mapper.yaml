@@ -22,6 +22,8 @@ heartbeat_period: 0.5    # [s]
 window_offset: [0.0, 0.0, 0.0]   # [m] window centre - vehicle position
 start_free_radius: 0.6   # [m] with the first scan, unknown cells this near the body centre are free
                          # (the vehicle hovers there; the space right below the LiDAR is never seen)
+body_free_radius: 0.3    # [m] with every scan, unknown cells this near the body centre are free (the
+                         # vehicle is there: after a mapper restart it may stop where it cannot see)
 clock: sim               # sim: time from tn/clock (SITL); system: the system clock (on the drone)
 realtime:
   enabled: false         # SCHED_FIFO for the mapper thread (off by default; needs CAP_SYS_NICE)

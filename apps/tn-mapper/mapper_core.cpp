@@ -21,6 +21,7 @@ Status MapperOptions::load(const ConfigNode& n, const VehicleConfig& vehicle) {
   TN_RETURN_IF_ERROR(n.get("heartbeat_period", heartbeat_period_s, Range::OpenClosed(0, 10), "s"));
   TN_RETURN_IF_ERROR(n.get("window_offset", window_offset_m, Range::Closed(-100, 100), "m"));
   TN_RETURN_IF_ERROR(n.get("start_free_radius", start_free_radius_m, Range::Closed(0, 5), "m"));
+  TN_RETURN_IF_ERROR(n.get("body_free_radius", body_free_radius_m, Range::Closed(0, 1), "m"));
   return occupancy.validate();
 }
 
@@ -93,8 +94,10 @@ MapperCore::Insert MapperCore::insert(TimeNs stamp, const map::PointCloud& point
   }
   const Eigen::Quaterniond q_ws = body.q * opt_.lidar_rotation();
   const Eigen::Vector3d t_ws = body.q * opt_.lidar_translation_m + body.p;
-  if (const auto newest = poses_.newest()) {
-    center_ = newest->p + opt_.window_offset_m;
+  // The window follows the pose at the scan's stamp (not the newest odometry sample, which depends on
+  // when the scan arrived): the same scans and odometry give the same maps, live or replayed.
+  {
+    center_ = body.p + opt_.window_offset_m;
     auto moved = map_.slide_to(center_);
     if (!moved) {
       ++counters_.scans_failed;
@@ -110,6 +113,7 @@ MapperCore::Insert MapperCore::insert(TimeNs stamp, const map::PointCloud& point
     map_.free_unknown_ball(body.p, opt_.start_free_radius_m);
     start_freed_ = true;
   }
+  if (opt_.body_free_radius_m > 0) map_.free_unknown_ball(body.p, opt_.body_free_radius_m);
   counters_.points_ignored += st->ignored;
   ++counters_.scans_inserted;
   ++seq_;

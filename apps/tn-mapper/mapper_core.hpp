@@ -43,10 +43,17 @@ struct MapperOptions {
   /// body centre become free (the LiDAR's vertical field of view leaves the space right below the
   /// sensor unseen, which would block the planner's start cell). 0 = off. [m], [0, 5].
   double start_free_radius_m = 0.0;
+  /// Where the vehicle is, there is no obstacle: with every scan, unknown cells within this distance
+  /// of the body centre at the scan's stamp become free (observed cells keep their state). Without
+  /// it a vehicle that stops low, after a mapper restart, sits in unknown space it cannot see (the
+  /// LiDAR's lower field of view ends at -7 deg) and no plan can start there. Keep it about the body
+  /// radius: beyond, unseen surfaces near a gap would be freed. 0 = off. [m], [0, 1].
+  double body_free_radius_m = 0.0;
 
   /// Keys: occupancy (OccupancyOptions keys), lidar_extrinsic.translation [m], lidar_extrinsic.rpy
   /// [deg], odometry_buffer, max_odometry_gap, max_scan_wait [s], publish_rate [Hz], imu_timeout,
-  /// heartbeat_period [s], window_offset [m], start_free_radius [m]. `vehicle` gives the default resolutions.
+  /// heartbeat_period [s], window_offset [m], start_free_radius,
+  /// body_free_radius [m]. `vehicle` gives the default resolutions.
   Status load(const ConfigNode& node, const VehicleConfig& vehicle);
   Eigen::Quaterniond lidar_rotation() const;  ///< Sensor → body.
 };
@@ -92,7 +99,7 @@ class MapperCore {
   /// Inserts a scan stamped `stamp` whose points are in the sensor frame (`world_frame` false) or
   /// the world. kWait: odometry has not reached the stamp yet (call again later).
   Insert insert(TimeNs stamp, const map::PointCloud& points, bool world_frame);
-  /// The window moves with the vehicle (centre = newest odometry position + window_offset).
+  /// The window moves with the vehicle (centre = its position at the newest scan's stamp + window_offset).
   const map::OccupancyMap& map() const { return map_; }
   std::uint64_t map_seq() const { return seq_; }  ///< Scans integrated so far.
   Eigen::Vector3d window_center() const { return center_; }

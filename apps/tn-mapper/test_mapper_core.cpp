@@ -124,3 +124,28 @@ TEST(MapperCore, StartFreeRadiusFreesOnlyUnknownCellsAroundTheFirstPose) {
   ASSERT_EQ(core->insert(tn::s_to_ns(0.025), pts, false), MapperCore::Insert::kInserted);
   EXPECT_EQ(core->map().state(Vector3d(2.3, 0.2, 1.7)), tn::map::CellState::kUnknown);
 }
+
+TEST(MapperCore, BodyFreeRadiusFreesUnknownCellsAroundEveryScanPose) {
+  MapperOptions o = options();
+  o.lidar_translation_m = Vector3d::Zero();
+  o.lidar_rpy_deg = Vector3d::Zero();
+  o.body_free_radius_m = 0.3;
+  auto core = MapperCore::create(o);
+  ASSERT_TRUE(core.ok()) << core.status().message();
+  core->add_odometry(pose(0.0, Vector3d(0, 0, 1.5)));
+  core->add_odometry(pose(0.01, Vector3d(0, 0, 1.5)));
+  core->add_odometry(pose(0.02, Vector3d(2, 0, 1.5)));
+  core->add_odometry(pose(0.03, Vector3d(2, 0, 1.5)));
+  // A return 0.2 m below the second pose (inside the radius) stays occupied.
+  tn::map::PointCloud pts = {Vector3d(0, 0, -0.2)};
+  ASSERT_EQ(core->insert(tn::s_to_ns(0.005), pts, false), MapperCore::Insert::kInserted);
+  ASSERT_EQ(core->insert(tn::s_to_ns(0.025), pts, false), MapperCore::Insert::kInserted);
+  for (const Vector3d& c : {Vector3d(0, 0, 1.5), Vector3d(2, 0, 1.5)}) {
+    EXPECT_EQ(core->map().state(c + Vector3d(0.15, 0.15, 0.1)), tn::map::CellState::kFree) << c.transpose();
+    EXPECT_EQ(core->map().state(c + Vector3d(-0.2, 0.1, 0.0)), tn::map::CellState::kFree) << c.transpose();
+    EXPECT_EQ(core->map().state(c + Vector3d(0, 0, -0.2)), tn::map::CellState::kOccupied) << c.transpose();
+    EXPECT_EQ(core->map().state(c + Vector3d(0.5, 0.0, 0.0)), tn::map::CellState::kUnknown) << c.transpose();
+  }
+  // Between the two poses nothing is assumed.
+  EXPECT_EQ(core->map().state(Vector3d(1.0, 0, 1.5)), tn::map::CellState::kUnknown);
+}

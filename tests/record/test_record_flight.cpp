@@ -13,7 +13,8 @@
 //      with the recorded bytes, and every map the mapper builds from the same scans in the same
 //      window as in the flight is identical (HRM and LRM bits, surface points); with one map per
 //      scan on both sides (an unloaded machine) that is every map of the flight (count, map_seq,
-//      stamps). The window's placement depends on odometry arrival timing (see below).
+//      stamps). The mapper places its window at the pose of the scan's stamp, so every map built
+//      from the same scans sits in the same window.
 //   3. `tn replay` republishes chosen topics with the recorded bytes; bad input (unknown topic,
 //      truncated file) is one line naming the file and exit 2.
 //   4. A `tn record` SIGKILLed mid-recording loses at most its last chunk (--chunk-max-s 0.3):
@@ -129,10 +130,11 @@ struct SetDigest {
 };
 
 /// What a map holds, for comparing the flight's maps with the replay's. The HRM cells are compared
-/// in world coordinates (cell index + the window's origin cell): where the mapper put its sliding
-/// window depends on which odometry sample was the newest when a scan was integrated (tn-mapper
-/// slides to the newest pose), i.e. on arrival timing, and the LRM is pooled from the HRM over
-/// that window, so both are compared only for maps whose window origin is the same.
+/// in world coordinates (cell index + the window's origin cell), and the LRM (pooled from the HRM
+/// over the window) where the window origin is the same. tn-mapper slides its window to the pose at
+/// the scan's stamp (until session 6 to the newest odometry sample, i.e. to arrival timing: a
+/// 10-wall flight's replay then differed in 44 known cells of one map), so with the same scans it
+/// is the same window.
 struct MapKey {
   std::uint64_t seq = 0;
   std::int64_t stamp = 0;
@@ -487,10 +489,8 @@ TEST_F(RecordFlight, ReplayedIntoAMapperTheFlightGivesTheSameMaps) {
   std::map<std::uint64_t, const MapKey*> by_seq;
   for (const auto& k : replay_maps) by_seq[k.seq] = &k;
   long long cells_hr = 0, cells_lr = 0;
-  // Same scans and the same window: identical maps. tn-mapper slides its window to the newest
-  // odometry sample at the moment it integrates a scan (mapper_core.cpp), so where the window sits —
-  // and with it which cells at its edges are kept, and how the LRM is pooled — depends on arrival
-  // timing, not only on the data; maps whose window was placed elsewhere are counted, not compared.
+  // Same scans: the same window (the pose at the scan's stamp) and identical maps; a map whose
+  // window was placed elsewhere is counted and fails the test below.
   std::size_t comparable = 0, same_window = 0, other_same_hrm = 0;
   for (const auto& f : flight_maps) {
     cells_hr += static_cast<long long>(f.hr_occupied.n);
@@ -526,7 +526,8 @@ TEST_F(RecordFlight, ReplayedIntoAMapperTheFlightGivesTheSameMaps) {
     }
   }
   const long flight_scans = scans_of(flight_log), replay_scans = scans_of(replay_log);
-  EXPECT_GE(same_window, std::max<std::size_t>(10, comparable / 2)) << "too few maps to compare";
+  EXPECT_GE(same_window, std::min<std::size_t>(10, flight_maps.size())) << "too few maps to compare";
+  EXPECT_EQ(same_window, comparable) << "maps from the same scans in another window";
   if (ff == 0 && rf == 0 && flight_scans == static_cast<long>(flight_maps.size()) && replay_scans >= flight_scans) {
     // One map per scan on both sides and no scan dropped: the same number of maps, plus the late scans' maps.
     EXPECT_EQ(comparable, flight_maps.size());
