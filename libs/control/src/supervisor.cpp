@@ -133,7 +133,7 @@ traj::Piece Supervisor::brake_piece(const Eigen::Vector3d& p, const Eigen::Vecto
   // up, stop point p + v·T/2 (the constant-deceleration distance for this T). A vehicle already
   // braking hard keeps braking (a fresh tracker mid-flight used to start from twice the distance).
   const double limit = std::max(o.brake_decel_mps2, a0.norm()) * 1.0001;
-  double T = std::max(o.brake_min_time_s, v.norm() / o.brake_decel_mps2);
+  double T = std::max(o.brake_min_time_s, v.norm() / limit);
   traj::Piece piece;
   for (int it = 0; it < 60; ++it) {
     traj::State from, to;
@@ -168,8 +168,10 @@ traj::Piece Supervisor::ramp_piece(const Eigen::Vector3d& p, const Eigen::Vector
 void Supervisor::enter_brake(TimeNs now, const Eigen::Vector3d& p, const Eigen::Vector3d& v, const Eigen::Vector3d& a0,
                              Transition why) {
   brake_.pieces().clear();
-  // A braking acceleration (against v, at most twice the brake's) is kept: the brake starts from it.
-  const bool braking = a0.dot(v) < -0.7 * a0.norm() * v.norm() && a0.norm() <= 2.0 * opts_.brake_decel_mps2;
+  // A braking acceleration (against v) is kept, however hard: the brake starts from it. (Ramping a
+  // hard brake out first threw the stop away: a diverged vehicle the MPC was already braking at
+  // 12 m/s^2 sped on from 3.5 to 3.9 m/s and needed 2.9 m.)
+  const bool braking = a0.dot(v) < -0.7 * a0.norm() * v.norm();
   if (a0.norm() > opts_.brake_decel_mps2 && !braking) {
     // An acceleration beyond the brake's limit (a diverged vehicle's): ramp it out first, at the
     // ramp jerk, then the brake from where that leaves the vehicle (continuous in p, v, a, j).

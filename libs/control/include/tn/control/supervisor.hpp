@@ -9,9 +9,9 @@
 //   kBrakeHover    no trajectory at all, the last one ended, or the tracking diverged: a braking
 //                  reference (7th-order, from the measured position and velocity to rest with peak
 //                  deceleration ≤ brake_decel_mps2, the shortest such stop; a braking acceleration
-//                  at its start up to 2 brake_decel is kept, any other beyond brake_decel is
-//                  first ramped out at brake_ramp_jerk) is generated once, then its end point is
-//                  held (hover).
+//                  at its start is kept however hard, and the stop may then be as hard as it, any
+//                  other acceleration beyond brake_decel is first ramped out at brake_ramp_jerk)
+//                  is generated once, then its end point is held (hover).
 //
 // Transitions (checked in this order at every update(now, p, v); `reason` names the one taken):
 //   P  promote   a pending verified trajectory whose start time has come becomes active
