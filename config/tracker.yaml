@@ -64,6 +64,7 @@ supervisor:
   brake:
     decel: 4.0             # [m/s^2]
     min_time: 0.5          # [s]
+    diverged_decel: 8.0    # [m/s^2] peak deceleration of the brake after the divergence guard tripped
 delay:                     # the cycle's time and its command's expected application time (tn-tracker)
   clock_extrapolation: 0.1 # [s wall] SITL: extrapolate the newest tn/clock sample by its age, at most this
   clock_allowance: 0.02    # [s wall] ... and at most this beyond its own transit delay (else the sim stalled)

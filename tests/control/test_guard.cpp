@@ -460,61 +460,72 @@ TEST(TrackerGuard, ThrustLossTripsTheGuardBrakesToAHoverAndResumesOnlyNear) {
   EXPECT_EQ(L.core.stats().guard_trips, 1u);
 }
 
-// A vehicle thrown far off its plan at speed and tilted 80 deg (a batch flight under CPU load: the
-// guard tripped at v (1.0, 2.0, -0.9) m/s with a (7.0, 12.3, -7.4) m/s^2, then flew on at 4 m/s
-// into a wall): the brake must stop it within its deceleration limit, right side up.
-TEST(TrackerGuard, ABrakeFromAFastTiltedStateStopsWithinTheBrakeDistance) {
+/// Throws a hovering vehicle: velocity v, tilted so that its thrust gives acceleration a; reports
+/// where the guard tripped and how far the vehicle went from there until it stopped.
+struct Throw {
+  double t_trip = -1, v_trip = 0, after_trip = 0, max_dist = 0, min_z = 1e9, end_speed = 0;
+  std::uint64_t trips = 0;
+};
+Throw throw_vehicle(const Eigen::Vector3d& v, const Eigen::Vector3d& a) {
   TrackerOptions o;
   CoreLoop L(o, 0.002);
   L.plant.state().p = {0, 0, 1.5};
   const traj::Trajectory plan({traj::min_snap_fixed_time(rest({0, 0, 1.5}), rest({0.5, 0, 1.5}), 20.0)});
-  ASSERT_EQ(L.core.submit({1, ms(20), true, plan}, 0), SubmitResult::kAccepted);
+  EXPECT_EQ(L.core.submit({1, ms(20), true, plan}, 0), SubmitResult::kAccepted);
   TimeNs now = 0;
   for (int i = 0; i < 100; ++i, now += ms(10)) {
     L.core.planner_heartbeat(now);
     L.cycle(now);
   }
-  // The throw.
-  const Eigen::Vector3d a(7.0, 12.3, -7.4);
-  const Eigen::Vector3d zb = (a + Eigen::Vector3d(0, 0, kGravity)).normalized();
-  L.plant.state().v = {1.0, 2.0, -0.9};
-  L.plant.state().q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), zb);
-  L.plant.state().thrust = (a + Eigen::Vector3d(0, 0, kGravity)).norm();
-  L.thrust = L.plant.state().thrust;
+  const Eigen::Vector3d f = a + Eigen::Vector3d(0, 0, kGravity);
+  L.plant.state().v = v;
+  L.plant.state().q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), f.normalized());
+  L.plant.state().thrust = f.norm();
+  L.thrust = f.norm();
   const Eigen::Vector3d p0 = L.plant.state().p;
-  double max_speed = 0, min_z = 1e9, max_dist = 0;
-  double t_trip = -1, v_trip = 0, after_trip = 0;
+  Throw r;
   Eigen::Vector3d p_trip = Eigen::Vector3d::Zero();
   const TimeNs t_throw = now;
   for (int i = 0; i < 400; ++i, now += ms(10)) {
     L.core.planner_heartbeat(now);
     const TrackerOutput& out = L.cycle(now);
-    if (out.guard_tripped && t_trip < 0) {
-      t_trip = ns_to_s(now - t_throw);
-      v_trip = L.plant.state().v.norm();
+    if (out.guard_tripped && r.t_trip < 0) {
+      r.t_trip = ns_to_s(now - t_throw);
+      r.v_trip = L.plant.state().v.norm();
       p_trip = L.plant.state().p;
     }
-    if (t_trip >= 0) after_trip = std::max(after_trip, (L.plant.state().p - p_trip).norm());
-    max_speed = std::max(max_speed, L.plant.state().v.norm());
-    min_z = std::min(min_z, L.plant.state().p.z());
-    max_dist = std::max(max_dist, (L.plant.state().p - p0).norm());
+    if (r.t_trip >= 0) r.after_trip = std::max(r.after_trip, (L.plant.state().p - p_trip).norm());
+    r.min_z = std::min(r.min_z, L.plant.state().p.z());
+    r.max_dist = std::max(r.max_dist, (L.plant.state().p - p0).norm());
   }
-  std::printf("guard tripped %.2f s after the throw at %.2f m/s (%s); %.2f m from there to the stop\n", t_trip, v_trip,
-              L.core.guard_reason(), after_trip);
+  r.end_speed = L.plant.state().v.norm();
+  r.trips = L.core.stats().guard_trips;
   std::printf(
-      "thrown at 2.4 m/s, 80 deg: max speed %.2f m/s, max distance %.2f m, min z %.2f m, end v %.3f m/s, "
-      "mode %s, guard trips %llu, QP not solved %llu\n",
-      max_speed, max_dist, min_z, L.plant.state().v.norm(), to_string(L.core.output().mode),
-      static_cast<unsigned long long>(L.core.stats().guard_trips),
-      static_cast<unsigned long long>(L.core.stats().qp_not_solved));
-  // Stopped, right side up, within the constant-deceleration distance of the brake's own limit
-  // from where the guard tripped (it keeps the MPC's harder braking instead of ramping it out).
-  ASSERT_GT(t_trip, 0);
-  EXPECT_LT(t_trip, 0.5);
-  EXPECT_LT(L.plant.state().v.norm(), 0.1);
-  EXPECT_LT(after_trip, v_trip * v_trip / (2 * o.supervisor.brake_decel_mps2));
-  EXPECT_LT(max_dist, 2.5);
-  EXPECT_GT(min_z, 1.0);
+      "thrown at %.1f m/s with a (%.1f %.1f %.1f) m/s^2: guard tripped %.2f s later at %.2f m/s (%s); "
+      "%.2f m from there to the stop, %.2f m from the throw; min z %.2f m\n",
+      v.norm(), a.x(), a.y(), a.z(), r.t_trip, r.v_trip, L.core.guard_reason(), r.after_trip, r.max_dist, r.min_z);
+  return r;
+}
+
+// A vehicle thrown off its plan at speed and tilted ~80 deg — a batch flight under CPU load: the
+// guard tripped at v (1.0, 2.0, -0.9) m/s with a (7.0, 12.3, -7.4) m/s^2, the brake (4 m/s^2 peak,
+// its acceleration ramped out first) let it fly on at 4.4 m/s into a side wall 2 m away. The brake
+// after a divergence stops it within the constant-deceleration distance of brake.diverged_decel
+// (the 7th-order stop averages about half its peak) from where the guard tripped, right side up.
+TEST(TrackerGuard, ABrakeFromAFastTiltedStateStopsWithinTheBrakeDistance) {
+  const SupervisorOptions so;
+  // Accelerating along v (the batch flight's state), and being braked hard by the MPC already.
+  for (const auto& [v, a] : {std::pair{Eigen::Vector3d(1.0, 2.0, -0.9), Eigen::Vector3d(7.0, 12.3, -7.4)},
+                             std::pair{Eigen::Vector3d(1.0, 2.0, -0.9), Eigen::Vector3d(-3.0, 12.3, -7.4)}}) {
+    const Throw r = throw_vehicle(v, a);
+    ASSERT_GT(r.t_trip, 0);
+    EXPECT_LT(r.t_trip, 0.5);
+    EXPECT_EQ(r.trips, 1u);
+    EXPECT_LT(r.end_speed, 0.1);
+    EXPECT_LT(r.after_trip, r.v_trip * r.v_trip / so.diverged_decel_mps2 + 0.1);
+    EXPECT_LT(r.max_dist, 2.5);
+    EXPECT_GT(r.min_z, 1.0);
+  }
 }
 
 }  // namespace

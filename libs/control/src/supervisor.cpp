@@ -65,6 +65,8 @@ Status SupervisorOptions::validate() const {
     return InvalidArgument("supervisor.brake.decel = ", brake_decel_mps2, " m/s^2 is outside (0, 50]");
   if (!(brake_min_time_s > 0 && brake_min_time_s <= 10))
     return InvalidArgument("supervisor.brake.min_time = ", brake_min_time_s, " s is outside (0, 10]");
+  if (!(diverged_decel_mps2 > 0 && diverged_decel_mps2 <= 50))
+    return InvalidArgument("supervisor.brake.diverged_decel = ", diverged_decel_mps2, " m/s^2 is outside (0, 50]");
   if (!(brake_ramp_jerk_mps3 > 0 && brake_ramp_jerk_mps3 <= 1000))
     return InvalidArgument("supervisor.brake.ramp_jerk = ", brake_ramp_jerk_mps3, " m/s^3 is outside (0, 1000]");
   return Status::Ok();
@@ -76,6 +78,7 @@ Status SupervisorOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("brake.decel", brake_decel_mps2, Range::OpenClosed(0, 50), "m/s^2"));
   TN_RETURN_IF_ERROR(node.get("brake.min_time", brake_min_time_s, Range::OpenClosed(0, 10), "s"));
   TN_RETURN_IF_ERROR(node.get("brake.ramp_jerk", brake_ramp_jerk_mps3, Range::OpenClosed(0, 1000), "m/s^3"));
+  TN_RETURN_IF_ERROR(node.get("brake.diverged_decel", diverged_decel_mps2, Range::OpenClosed(0, 50), "m/s^2"));
   return validate();
 }
 
@@ -168,19 +171,20 @@ traj::Piece Supervisor::ramp_piece(const Eigen::Vector3d& p, const Eigen::Vector
 void Supervisor::enter_brake(TimeNs now, const Eigen::Vector3d& p, const Eigen::Vector3d& v, const Eigen::Vector3d& a0,
                              Transition why) {
   brake_.pieces().clear();
+  SupervisorOptions o = opts_;
+  if (why == Transition::kDiverged) o.brake_decel_mps2 = std::max(o.brake_decel_mps2, o.diverged_decel_mps2);
   // A braking acceleration (against v) is kept, however hard: the brake starts from it. (Ramping a
   // hard brake out first threw the stop away: a diverged vehicle the MPC was already braking at
   // 12 m/s^2 sped on from 3.5 to 3.9 m/s and needed 2.9 m.)
   const bool braking = a0.dot(v) < -0.7 * a0.norm() * v.norm();
-  if (a0.norm() > opts_.brake_decel_mps2 && !braking) {
+  if (a0.norm() > o.brake_decel_mps2 && !braking) {
     // An acceleration beyond the brake's limit (a diverged vehicle's): ramp it out first, at the
     // ramp jerk, then the brake from where that leaves the vehicle (continuous in p, v, a, j).
-    const traj::Piece r = ramp_piece(p, v, a0, std::max(0.05, a0.norm() / opts_.brake_ramp_jerk_mps3));
+    const traj::Piece r = ramp_piece(p, v, a0, std::max(0.05, a0.norm() / o.brake_ramp_jerk_mps3));
     brake_.pieces().push_back(r);
-    brake_.pieces().push_back(
-        brake_piece(r.position(r.duration), r.velocity(r.duration), Eigen::Vector3d::Zero(), opts_));
+    brake_.pieces().push_back(brake_piece(r.position(r.duration), r.velocity(r.duration), Eigen::Vector3d::Zero(), o));
   } else {
-    brake_.pieces().push_back(brake_piece(p, v, a0, opts_));
+    brake_.pieces().push_back(brake_piece(p, v, a0, o));
   }
   brake_start_ = now;
   out_.mode = Mode::kBrakeHover;

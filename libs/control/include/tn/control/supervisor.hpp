@@ -83,9 +83,13 @@ struct SupervisorOptions {
   /// Jerk at which an acceleration beyond brake_decel at the brake's start (a diverged vehicle's)
   /// is ramped out before the brake proper [m/s³], (0, 1000].
   double brake_ramp_jerk_mps3 = 60.0;
+  /// Peak deceleration of the brake after a divergence (the guard tripped: the vehicle is off its
+  /// plan, maybe heading for what the plan avoided), instead of brake_decel [m/s²], (0, 50]. The
+  /// 7th-order stop averages about half its peak: at 4 m/s² a vehicle at 4.4 m/s needed ~4.6 m.
+  double diverged_decel_mps2 = 8.0;
 
   /// Keys (optional): horizon [s], heartbeat_timeout [s], brake.decel [m/s²], brake.min_time [s],
-  /// brake.ramp_jerk [m/s³].
+  /// brake.ramp_jerk [m/s³], brake.diverged_decel [m/s²].
   Status load(const ConfigNode& node);
   Status validate() const;
 };
