@@ -4,10 +4,18 @@
 #include <bit>
 #include <cmath>
 
+#include "bits.hpp"
+
 namespace tn::map {
 
-VoxelGrid::VoxelGrid(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, double resolution)
-    : origin_(min_corner), res_(resolution), inv_res_(1.0 / resolution) {
+VoxelGrid::VoxelGrid(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, double resolution) {
+  assign(min_corner, max_corner, resolution);
+}
+
+void VoxelGrid::assign(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, double resolution) {
+  origin_ = min_corner;
+  res_ = resolution;
+  inv_res_ = 1.0 / resolution;
   for (int a = 0; a < 3; ++a) {
     const double extent = std::max(0.0, max_corner[a] - min_corner[a]);
     size_[a] = std::max(1, static_cast<int>(std::ceil(extent * inv_res_ - 1e-9)));
@@ -68,7 +76,21 @@ inline void or_bits(std::vector<std::uint64_t>& v, std::size_t pos, std::uint64_
 }  // namespace
 
 VoxelGrid VoxelGrid::inflated(int cells) const {
-  if (cells <= 0 || empty()) return *this;
+  VoxelGrid out;
+  std::vector<std::uint64_t> scratch;
+  inflated_into(cells, out, scratch);
+  return out;
+}
+
+void VoxelGrid::inflated_into(int cells, VoxelGrid& out, std::vector<std::uint64_t>& scratch) const {
+  out.origin_ = origin_;
+  out.res_ = res_;
+  out.inv_res_ = inv_res_;
+  out.size_ = size_;
+  if (cells <= 0 || empty()) {
+    out.bits_.assign(bits_.begin(), bits_.end());
+    return;
+  }
   // Separable dilation (a cube of half-width `cells` is the product of three 1-D dilations), done
   // on whole 64-bit words: rows along x are first copied into word-aligned storage.
   const std::size_t sx = size_.x(), sy = size_.y(), sz = size_.z();
@@ -76,7 +98,9 @@ VoxelGrid VoxelGrid::inflated(int cells) const {
   const std::size_t nrows = sy * sz;
   const unsigned tail = static_cast<unsigned>(sx - (W - 1) * 64);  // valid bits in a row's last word
   const std::uint64_t tail_mask = tail == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << tail) - 1;
-  std::vector<std::uint64_t> a(W * nrows), b(W * nrows);
+  scratch.resize(2 * W * nrows);
+  std::uint64_t* a = scratch.data();
+  std::uint64_t* b = a + W * nrows;
   for (std::size_t r = 0; r < nrows; ++r) {
     for (std::size_t w = 0; w < W; ++w) a[r * W + w] = load_bits(bits_, r * sx + w * 64);
     a[r * W + W - 1] &= tail_mask;
@@ -85,56 +109,54 @@ VoxelGrid VoxelGrid::inflated(int cells) const {
   for (int pass = 0; pass < cells; ++pass) {
     for (std::size_t r = 0; r < nrows; ++r) {
       const std::uint64_t* in = &a[r * W];
-      std::uint64_t* out = &b[r * W];
+      std::uint64_t* dst = &b[r * W];
       for (std::size_t w = 0; w < W; ++w) {
         std::uint64_t v = in[w] | (in[w] << 1) | (in[w] >> 1);
         if (w > 0) v |= in[w - 1] >> 63;
         if (w + 1 < W) v |= in[w + 1] << 63;
-        out[w] = v;
+        dst[w] = v;
       }
-      out[W - 1] &= tail_mask;
+      dst[W - 1] &= tail_mask;
     }
-    a.swap(b);
+    std::swap(a, b);
   }
   // y: OR of rows y-cells .. y+cells within each z plane.
   for (std::size_t z = 0; z < sz; ++z) {
     for (std::size_t y = 0; y < sy; ++y) {
-      std::uint64_t* out = &b[(z * sy + y) * W];
+      std::uint64_t* dst = &b[(z * sy + y) * W];
       const std::size_t y0 = y >= static_cast<std::size_t>(cells) ? y - cells : 0;
       const std::size_t y1 = std::min(sy - 1, y + cells);
-      std::fill(out, out + W, 0);
+      std::fill(dst, dst + W, 0);
       for (std::size_t yy = y0; yy <= y1; ++yy) {
         const std::uint64_t* in = &a[(z * sy + yy) * W];
-        for (std::size_t w = 0; w < W; ++w) out[w] |= in[w];
+        for (std::size_t w = 0; w < W; ++w) dst[w] |= in[w];
       }
     }
   }
   // z: OR of planes z-cells .. z+cells.
   const std::size_t plane = sy * W;
   for (std::size_t z = 0; z < sz; ++z) {
-    std::uint64_t* out = &a[z * plane];
+    std::uint64_t* dst = &a[z * plane];
     const std::size_t z0 = z >= static_cast<std::size_t>(cells) ? z - cells : 0;
     const std::size_t z1 = std::min(sz - 1, z + cells);
-    std::fill(out, out + plane, 0);
+    std::fill(dst, dst + plane, 0);
     for (std::size_t zz = z0; zz <= z1; ++zz) {
       const std::uint64_t* in = &b[zz * plane];
-      for (std::size_t k = 0; k < plane; ++k) out[k] |= in[k];
+      for (std::size_t k = 0; k < plane; ++k) dst[k] |= in[k];
     }
   }
-  VoxelGrid out = *this;
-  std::fill(out.bits_.begin(), out.bits_.end(), 0);
+  out.bits_.assign(bits_.size(), 0);
   for (std::size_t r = 0; r < nrows; ++r) {
     for (std::size_t w = 0; w < W; ++w) {
       const unsigned n = w + 1 < W ? 64u : tail;
       or_bits(out.bits_, r * sx + w * 64, a[r * W + w], n);
     }
   }
-  return out;
 }
 
 std::size_t VoxelGrid::count_occupied() const {
   std::size_t n = 0;
-  for (auto w : bits_) n += static_cast<std::size_t>(std::popcount(w));
+  for (auto w : bits_) n += static_cast<std::size_t>(detail::popcount64(w));
   return n;
 }
 

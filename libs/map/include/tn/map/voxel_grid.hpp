@@ -16,6 +16,8 @@ class VoxelGrid {
   VoxelGrid() = default;
   /// A free grid covering [min_corner, max_corner] (rounded up to whole cells), `resolution` > 0 m.
   VoxelGrid(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, double resolution);
+  /// Becomes VoxelGrid(min_corner, max_corner, resolution), reusing the storage.
+  void assign(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, double resolution);
 
   double resolution() const { return res_; }
   const Eigen::Vector3d& origin() const { return origin_; }  ///< Min corner of cell (0,0,0).
@@ -53,6 +55,8 @@ class VoxelGrid {
   /// A copy in which every cell within `cells` (Chebyshev distance, i.e. a cube) of an occupied
   /// cell is occupied. Cells outside the bounds do not inflate inwards. Word-parallel: O(cells/64·(1+cells)).
   VoxelGrid inflated(int cells) const;
+  /// The same into `out` (reusing its storage and `scratch`'s: no allocation once they have grown).
+  void inflated_into(int cells, VoxelGrid& out, std::vector<std::uint64_t>& scratch) const;
 
   std::size_t count_occupied() const;
   /// Centres of all occupied cells.
