@@ -56,15 +56,18 @@ Eigen::Vector3i PointIndex::cell_of(const Eigen::Vector3d& p) const {
 template <typename F>
 void PointIndex::for_each_in_box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, F&& f) const {
   if (points_.empty()) return;
+  const Eigen::Vector3d slack = Eigen::Vector3d::Constant(kBucketSlack);
+  const Eigen::Vector3d wlo = lo - slack, whi = hi + slack;
   for (int a = 0; a < 3; ++a) {
-    if (hi[a] < origin_[a] || lo[a] > origin_[a] + dims_[a] * bucket_) return;
+    if (whi[a] < origin_[a] || wlo[a] > origin_[a] + dims_[a] * bucket_) return;
   }
-  const Eigen::Vector3i c0 = cell_of(lo), c1 = cell_of(hi);
+  const Eigen::Vector3i c0 = cell_of(wlo), c1 = cell_of(whi);
+  const bool direct = order_.empty();
   for (int z = c0.z(); z <= c1.z(); ++z)
     for (int y = c0.y(); y <= c1.y(); ++y) {
       const std::size_t row = (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x();
       for (std::uint32_t k = start_[row + c0.x()]; k < start_[row + c1.x() + 1]; ++k) {
-        if (!f(order_[k])) return;
+        if (!f(direct ? k : order_[k])) return;
       }
     }
 }
