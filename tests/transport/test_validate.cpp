@@ -157,6 +157,45 @@ TEST(MapMsg, SnapshotWithSurfaceRoundTrips) {
   EXPECT_EQ(back->occupied, s.occupied);
 }
 
+// from_msg into a kept snapshot (the planner's map thread): a message whose layers have the wrong
+// sizes is refused naming the field, and the same snapshot then converts the next good message
+// exactly as a fresh one.
+TEST(MapMsg, ConversionIntoAKeptSnapshotRefusesWrongSizes) {
+  map::OccupancyOptions o;
+  o.window_size_m = Eigen::Vector3d(4, 4, 2);
+  o.resolution_m = 0.1;
+  o.lrm_resolution_m = 0.25;
+  auto occ = map::OccupancyMap::create(o);
+  ASSERT_TRUE(occ.ok());
+  map::PointCloud wall;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 20; ++j) wall.emplace_back(1.234, -1.0 + 0.05 * i + 0.013, -0.5 + 0.05 * j + 0.007);
+  ASSERT_TRUE(occ->insert_scan(Eigen::Vector3d(-1, 0, 0), wall, 5).ok());
+  tn_msgs::OccupancyMap msg;
+  ASSERT_TRUE(to_msg(occ->snapshot(), 1, Eigen::Vector3d::Zero(), msg).ok());
+  map::OccupancySnapshot kept;
+  for (int field = 0; field < 3; ++field) {
+    auto bad = msg;
+    if (field == 0) bad.high_res().occupied().pop_back();
+    if (field == 1) bad.low_res().known().push_back(0);
+    if (field == 2) bad.high_res_surface().pop_back();
+    const Status st = from_msg(bad, kept, "tn/map");
+    EXPECT_FALSE(st.ok()) << field;
+    EXPECT_NE(st.message().find("tn/map"), std::string::npos) << st.message();
+  }
+  ASSERT_TRUE(from_msg(msg, kept, "tn/map").ok());
+  auto fresh = from_msg(msg, "tn/map");
+  ASSERT_TRUE(fresh.ok());
+  EXPECT_EQ(kept.dims, fresh->dims);
+  EXPECT_EQ(kept.origin_cell, fresh->origin_cell);
+  EXPECT_EQ(kept.occupied, fresh->occupied);
+  EXPECT_EQ(kept.known, fresh->known);
+  EXPECT_EQ(kept.lrm_occupied, fresh->lrm_occupied);
+  EXPECT_EQ(kept.lrm_known, fresh->lrm_known);
+  EXPECT_EQ(kept.surface, fresh->surface);
+  EXPECT_TRUE(kept.validate().ok());
+}
+
 TEST(Validate, MissionControlClock) {
   tn_msgs::Mission mission;
   mission.header().frame_id("world");

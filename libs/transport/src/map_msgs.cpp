@@ -46,14 +46,13 @@ Status to_msg(const map::OccupancySnapshot& s, std::uint64_t map_seq, const Eige
   return Status::Ok();
 }
 
-Expected<map::OccupancySnapshot> from_msg(const tn_msgs::OccupancyMap& msg, std::string_view topic) {
+Status from_msg(const tn_msgs::OccupancyMap& msg, map::OccupancySnapshot& s, std::string_view topic) {
   TN_RETURN_IF_ERROR(validate(msg, topic));
   const auto& hi = msg.high_res();
   const auto& lo = msg.low_res();
   if (hi.inflation_cells() != 0 || lo.inflation_cells() != 0)
     return InvalidArgument(topic, ": inflation_cells = ", hi.inflation_cells(), " / ", lo.inflation_cells(),
                            " (the planner needs raw layers, 0)");
-  map::OccupancySnapshot s;
   s.stamp = msg.header().stamp_ns();
   s.resolution_m = hi.resolution();
   s.origin = vec(hi.origin());
@@ -69,16 +68,23 @@ Expected<map::OccupancySnapshot> from_msg(const tn_msgs::OccupancyMap& msg, std:
   s.dims = dims_of(hi);
   s.lrm_resolution_m = lo.resolution();
   s.lrm_dims = dims_of(lo);
-  s.occupied = hi.occupied();
-  s.known = hi.known();
-  s.lrm_occupied = lo.occupied();
-  s.lrm_known = lo.known();
+  // assign() reuses the snapshot's buffers.
+  s.occupied.assign(hi.occupied().begin(), hi.occupied().end());
+  s.known.assign(hi.known().begin(), hi.known().end());
+  s.lrm_occupied.assign(lo.occupied().begin(), lo.occupied().end());
+  s.lrm_known.assign(lo.known().begin(), lo.known().end());
   const auto& surf = msg.high_res_surface();
   s.surface.resize(surf.size());
   for (std::size_t i = 0; i < surf.size(); ++i)
     s.surface[i] = static_cast<std::int8_t>(static_cast<int>(surf[i]) - 127);
   Status v = s.validate();
   if (!v.ok()) return InvalidArgument(topic, ": ", v.message());
+  return Status::Ok();
+}
+
+Expected<map::OccupancySnapshot> from_msg(const tn_msgs::OccupancyMap& msg, std::string_view topic) {
+  map::OccupancySnapshot s;
+  TN_RETURN_IF_ERROR(from_msg(msg, s, topic));
   return s;
 }
 

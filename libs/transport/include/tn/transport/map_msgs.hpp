@@ -27,6 +27,9 @@ Status to_msg(const map::OccupancySnapshot& snapshot, std::uint64_t map_seq, con
 /// share the origin, are raw, and that the LRM dims match ceil(dims·h / r)) and converts. Errors
 /// name `topic` and the field.
 Expected<map::OccupancySnapshot> from_msg(const tn_msgs::OccupancyMap& msg, std::string_view topic = topics::kMap);
+/// The same into `out`, reusing its buffers (no allocation once they have grown; for a map thread
+/// that keeps one snapshot). On error `out` holds a partial conversion.
+Status from_msg(const tn_msgs::OccupancyMap& msg, map::OccupancySnapshot& out, std::string_view topic = topics::kMap);
 
 /// Body pose of an odometry message (position ENU [m], body → world attitude, normalised).
 void to_pose(const tn_msgs::Odometry& msg, Eigen::Vector3d& p, Eigen::Quaterniond& q);
