@@ -2,20 +2,32 @@
 // inserting a 20k-point LiDAR scan (40 m range cap), sliding, snapshots and the planning DualMap.
 // BM_Flight*: the same on tn-mapper's settings (24 × 24 × 5 m window, 20 m cap) in the middle of a
 // flight through the forest world with the simulator's Mid-360-like LiDAR (flight_maps.hpp).
-// This file uses only OccupancyMap's long-standing API, so that it also builds against an older
-// tn::map as a baseline.
+// BM_FlightIngest: the planner's ingestion of the flight's consecutive maps, from scratch (main's
+// code, and this tree's dual_map_from_snapshot) against PlanningMapBuilder's incremental update.
+// Apart from BM_FlightIngest's incremental mode (compiled only when tn/map/planning_map.hpp
+// exists), this file uses only OccupancyMap's long-standing API, so that it also builds against an
+// older tn::map as a baseline.
 //   build-*/bin/bench_occupancy --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <random>
+#include <vector>
 
 #include "flight_maps.hpp"
+#include "legacy_dual_map.hpp"
+#include "tn/core/clock.hpp"
 #include "tn/map/occupancy.hpp"
+#if __has_include("tn/map/planning_map.hpp")
+#include "tn/map/planning_map.hpp"
+#define TN_BENCH_HAVE_PLANNING_MAP 1
+#endif
 
 namespace {
 
@@ -234,6 +246,100 @@ void BM_FlightSnapshot(benchmark::State& state) {
   state.counters["occupied"] = static_cast<double>(s.surface.size() / 3);
 }
 BENCHMARK(BM_FlightSnapshot)->Unit(benchmark::kMillisecond);
+
+// 40 consecutive snapshots of a forest flight (tn-mapper's settings, 10 Hz, the window sliding
+// every few maps), from 3 s in.
+struct IngestRecording {
+  std::vector<tn::map::OccupancySnapshot> snaps;
+  std::size_t slides = 0;
+};
+const IngestRecording& ingest_recording() {
+  static const IngestRecording r = [] {
+    IngestRecording rec;
+    auto fl = tn::maptest::Flight::create({});
+    if (!fl) {
+      std::fprintf(stderr, "bench_occupancy: %s\n", fl.status().to_string().c_str());
+      std::exit(1);
+    }
+    for (int k = 0; k < 30; ++k) (void)fl->step();
+    for (int k = 0; k < 40; ++k) {
+      (void)fl->step();
+      rec.snaps.push_back(fl->map().snapshot());
+      if (k > 0) rec.slides += rec.snaps[k].origin_cell != rec.snaps[k - 1].origin_cell;
+    }
+    return rec;
+  }();
+  return r;
+}
+
+// The planner's per-map work on its map thread: a snapshot to the planning DualMap it hands to the
+// planning thread (the previous one dropped). The snapshots are played forth and back, so that
+// consecutive maps are always neighbours in the flight. Modes: 0 = main's from-scratch build
+// (legacy_dual_map.hpp), 1 = dual_map_from_snapshot (from scratch), 2 = PlanningMapBuilder::update
+// plus the copy of its map that is handed on, into a recycled map (as tn-planner does). Counters: the median and max of
+// the per-map times [ms] over all iterations (the planner's map_ms; mode 2 also the update alone), points in the last
+// map, slides in the recording.
+void BM_FlightIngest(benchmark::State& state) {
+  const int mode = static_cast<int>(state.range(0));
+  const IngestRecording& rec = ingest_recording();
+  const std::size_t n = rec.snaps.size();
+  const tn::VehicleConfig v;
+#ifdef TN_BENCH_HAVE_PLANNING_MAP
+  auto builder = tn::map::PlanningMapBuilder::create({});
+  if (!builder) {
+    state.SkipWithError("PlanningMapBuilder::create failed");
+    return;
+  }
+  (void)builder->update(rec.snaps[0]);  // the steady state: a map already held
+#else
+  if (mode == 2) {
+    state.SkipWithError("no tn/map/planning_map.hpp in this tn::map");
+    return;
+  }
+#endif
+  std::optional<tn::map::DualMap> handed;
+  std::vector<double> ms, update_ms;  // per map: all the work; mode 2: the update alone
+  std::size_t i = 1, points = 0, changed = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % (2 * n - 2);
+    const tn::map::OccupancySnapshot& s = rec.snaps[k < n ? k : 2 * n - 2 - k];
+    const tn::Stopwatch sw;
+    if (mode == 0) {
+      auto d = tn::legacy::legacy_dual_map_from_snapshot(s, v, {});
+      handed = std::move(*d);
+    } else if (mode == 1) {
+      auto d = tn::map::dual_map_from_snapshot(s, v);
+      handed = std::move(*d);
+    } else {
+#ifdef TN_BENCH_HAVE_PLANNING_MAP
+      if (!builder->update(s).ok()) state.SkipWithError("update failed");
+      update_ms.push_back(sw.elapsed_s() * 1e3);
+      changed += builder->last_update().inserted + builder->last_update().removed;
+      if (handed) {
+        *handed = builder->map();  // the daemon's recycled map: copy-assignment reuses its storage
+      } else {
+        handed.emplace(builder->map());
+      }
+#endif
+    }
+    ms.push_back(sw.elapsed_s() * 1e3);
+    points = handed->points.points().size();
+    benchmark::DoNotOptimize(handed->hrm.words().data());
+  }
+  std::sort(ms.begin(), ms.end());
+  if (!ms.empty()) {
+    state.counters["median_ms"] = ms[ms.size() / 2];
+    state.counters["max_ms"] = ms.back();
+  }
+  if (!update_ms.empty()) {
+    std::sort(update_ms.begin(), update_ms.end());
+    state.counters["update_median_ms"] = update_ms[update_ms.size() / 2];
+    state.counters["changed_points"] = static_cast<double>(changed) / static_cast<double>(update_ms.size());
+  }
+  state.counters["points"] = static_cast<double>(points);
+  state.counters["slides"] = static_cast<double>(rec.slides);
+}
+BENCHMARK(BM_FlightIngest)->ArgName("mode")->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
