@@ -669,3 +669,98 @@ TEST(FloodGoalSearch, PrefersProgressAheadToAWayThatFirstGoesBack) {
   EXPECT_LT(back->p.z(), 1.0) << back->p.transpose();
   EXPECT_GT(back->progress_m, ahead->progress_m);
 }
+
+namespace {
+
+void expect_same_planning_map(const tn::map::DualMap& a, const tn::map::DualMap& b, const std::string& what) {
+  EXPECT_EQ(a.bounds.min, b.bounds.min) << what;
+  EXPECT_EQ(a.bounds.max, b.bounds.max) << what;
+  EXPECT_TRUE(a.hrm_raw.words() == b.hrm_raw.words()) << what;
+  EXPECT_TRUE(a.hrm.words() == b.hrm.words()) << what;
+  EXPECT_TRUE(a.lrm_raw.words() == b.lrm_raw.words()) << what;
+  EXPECT_TRUE(a.lrm.words() == b.lrm.words()) << what;
+  EXPECT_TRUE(a.points.points() == b.points.points())
+      << what << ": " << a.points.points().size() << " vs " << b.points.points().size() << " points";
+  // The same corridor inputs: box queries return the same points in the same order.
+  std::vector<std::uint32_t> qa, qb;
+  for (const Vector3d& c : {Vector3d(5, 0, 1.5), Vector3d(2, 1, 1), Vector3d(9, -1, 2.5)}) {
+    a.points.box_query(c - Vector3d::Constant(0.6), c + Vector3d::Constant(0.6), qa);
+    b.points.box_query(c - Vector3d::Constant(0.6), c + Vector3d::Constant(0.6), qb);
+    EXPECT_EQ(qa, qb) << what << " at " << c.transpose();
+  }
+}
+
+}  // namespace
+
+// The daemon's map path: PlanningMapIngest keeps one planning map up to date from consecutive
+// snapshots (new observations, window slides) into a recycled DualMap, and each result is exactly
+// planning_map() of that snapshot; snapshots with wrong sizes are refused, counted, and leave the
+// map as it was.
+TEST(PlanningMapIngest, EqualsPlanningMapAndDropsBadSnapshots) {
+  World w;
+  auto ingest = tn::planner::PlanningMapIngest::create(w.planner, options());
+  ASSERT_TRUE(ingest.ok()) << ingest.status().message();
+  tn::map::DualMap out;
+  std::size_t incremental = 0, slid = 0;
+  const Vector3d centres[] = {{5.5, 0, 1.5}, {5.5, 0, 1.5}, {6.1, 0.2, 1.5}, {6.9, 0.2, 1.4}, {6.9, 0.2, 1.4}};
+  for (int k = 0; k < 5; ++k) {
+    SCOPED_TRACE(k);
+    ASSERT_TRUE(w.map.slide_to(centres[k]).ok());
+    if (k > 0)
+      for (int j = 0; j < 2; ++j)
+        scan(w.map, w.boxes, Vector3d(1 + 1.5 * k, 0.1 * k, 1.5), 40000, 100 + 10 * k + j, tn::s_to_ns(1 + k));
+    const tn::map::OccupancySnapshot snap = w.map.snapshot();
+    const Vector3d* storage = out.points.points().data();
+    const std::size_t capacity = out.points.points().capacity();
+    ASSERT_TRUE(ingest->ingest(snap, out).ok());
+    if (k > 0 && out.points.points().size() <= capacity) {
+      EXPECT_EQ(out.points.points().data(), storage) << "the recycled map's storage is reused";
+    }
+    incremental += !ingest->last_update().full;
+    slid += ingest->last_update().slid;
+    auto full = tn::planner::planning_map(snap, w.vehicle, w.planner, options());
+    ASSERT_TRUE(full.ok()) << full.status().message();
+    expect_same_planning_map(out, *full, "snapshot " + std::to_string(k));
+    EXPECT_GT(out.points.points().size(), 1000u);
+    EXPECT_GE(out.build_time_s, ingest->last_update().seconds);
+
+    // A message that lost part of its occupied layer: refused and counted, the map untouched, and
+    // the next good snapshot (the same one) ingests as before.
+    tn::map::OccupancySnapshot bad = snap;
+    bad.occupied.pop_back();
+    const tn::map::DualMap before = out;
+    const std::uint64_t rejected = ingest->rejected();
+    EXPECT_FALSE(ingest->ingest(bad, out).ok());
+    EXPECT_EQ(ingest->rejected(), rejected + 1);
+    expect_same_planning_map(out, before, "after a bad snapshot");
+    bad = snap;
+    bad.lrm_known.push_back(0);
+    EXPECT_FALSE(ingest->ingest(bad, out).ok());
+    EXPECT_EQ(ingest->rejected(), rejected + 2);
+    ASSERT_TRUE(ingest->ingest(snap, out).ok());
+    expect_same_planning_map(out, *full, "again after the bad ones");
+  }
+  EXPECT_EQ(ingest->ingested(), 10u);
+  EXPECT_GE(incremental, 4u);  // everything after the first snapshot
+  EXPECT_EQ(slid, 2u);
+}
+
+// RecedingPlanner hands back the map a new one replaced (once), for its storage to be reused.
+TEST(PlanningMapIngest, ReplacedMapIsHandedBack) {
+  World w;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, options());
+  ASSERT_TRUE(rp.ok());
+  const auto snap = w.map.snapshot();
+  auto a = tn::planner::planning_map(snap, w.vehicle, w.planner, options());
+  ASSERT_TRUE(a.ok());
+  const std::size_t n = a->points.points().size();
+  (*rp)->set_map(std::move(*a), tn::s_to_ns(1.0));
+  EXPECT_FALSE((*rp)->take_replaced_map().has_value());  // nothing replaced yet
+  auto b = tn::planner::planning_map(snap, w.vehicle, w.planner, options());
+  ASSERT_TRUE(b.ok());
+  (*rp)->set_map(std::move(*b), tn::s_to_ns(1.1));
+  auto back = (*rp)->take_replaced_map();
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->points.points().size(), n);
+  EXPECT_FALSE((*rp)->take_replaced_map().has_value());
+}

@@ -57,6 +57,7 @@ PlannerNodeOutputs PlannerNode::tick(PlannerNodeInputs in, TimeNs now) {
   if (in.map) {
     const bool was_unsafe = rp_->committed_unsafe();
     rp_->set_map(std::move(*in.map), now);
+    out.replaced_map = rp_->take_replaced_map();
     ++maps_;
     map_ms_ = rp_->last_map_build_s() * 1e3;
     check_ms_ = rp_->last_safety_check_s() * 1e3;

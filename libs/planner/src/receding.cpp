@@ -284,12 +284,34 @@ Status RecedingPlanner::set_mission(const Mission& mission) {
   return Status::Ok();
 }
 
-Expected<map::DualMap> planning_map(const map::OccupancySnapshot& snapshot, const VehicleConfig& vehicle,
-                                    const PlannerOptions& planner, const RecedingOptions& options) {
+map::OccupancyPlanningOptions planning_map_options(const PlannerOptions& planner, const RecedingOptions& options) {
   map::OccupancyPlanningOptions po;
   po.dual = planner.map;
   po.frontier_points = options.frontier_points;
-  return map::dual_map_from_snapshot(snapshot, vehicle, po);
+  return po;
+}
+
+Expected<map::DualMap> planning_map(const map::OccupancySnapshot& snapshot, const VehicleConfig& vehicle,
+                                    const PlannerOptions& planner, const RecedingOptions& options) {
+  return map::dual_map_from_snapshot(snapshot, vehicle, planning_map_options(planner, options));
+}
+
+Expected<PlanningMapIngest> PlanningMapIngest::create(const PlannerOptions& planner, const RecedingOptions& options) {
+  auto b = map::PlanningMapBuilder::create(planning_map_options(planner, options));
+  if (!b) return b.status();
+  return PlanningMapIngest(std::move(*b));
+}
+
+Status PlanningMapIngest::ingest(const map::OccupancySnapshot& snapshot, map::DualMap& out) {
+  const Stopwatch sw;
+  if (Status s = builder_.update(snapshot); !s.ok()) {
+    ++rejected_;
+    return s;
+  }
+  out = builder_.map();  // copy-assignment: the vectors keep their capacity
+  out.build_time_s = sw.elapsed_s();
+  ++ingested_;
+  return Status::Ok();
 }
 
 Status RecedingPlanner::set_map(const map::OccupancySnapshot& snapshot, TimeNs now) {
@@ -301,9 +323,16 @@ Status RecedingPlanner::set_map(const map::OccupancySnapshot& snapshot, TimeNs n
 
 void RecedingPlanner::set_map(map::DualMap maps, TimeNs now) {
   map_build_s_ = maps.build_time_s;
+  if (maps_) replaced_maps_ = std::move(maps_);
   maps_ = std::move(maps);
   map_new_ = true;
   check_committed(now);
+}
+
+std::optional<map::DualMap> RecedingPlanner::take_replaced_map() {
+  std::optional<map::DualMap> m = std::move(replaced_maps_);
+  replaced_maps_.reset();
+  return m;
 }
 
 void RecedingPlanner::check_committed(TimeNs now) {

@@ -58,6 +58,9 @@ struct NodeStatus {
 struct PlannerNodeOutputs {
   std::optional<NodePlan> plan;
   std::vector<NodeStatus> status;  ///< In publication order.
+  /// The map that inputs.map replaced, handed back so that its storage can be reused for a later
+  /// map (PlanningMapIngest::ingest) rather than freed and allocated again.
+  std::optional<map::DualMap> replaced_map;
 };
 
 class PlannerNode {

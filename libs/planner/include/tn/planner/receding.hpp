@@ -36,6 +36,7 @@
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/occupancy.hpp"
+#include "tn/map/planning_map.hpp"
 #include "tn/planner/planner.hpp"
 #include "tn/trajectory/trajectory.hpp"
 
@@ -195,6 +196,9 @@ class RecedingPlanner {
   /// Same with a ready DualMap (from planning_map(), built elsewhere; last_map_build_s() reports its
   /// build_time_s).
   void set_map(map::DualMap maps, TimeNs now);
+  /// The map the last set_map replaced (once; nullopt if none or already taken), for a daemon to
+  /// reuse its storage for a later map (PlanningMapIngest) instead of allocating a new one.
+  std::optional<map::DualMap> take_replaced_map();
   /// The vehicle's latest state estimate (position and velocity are used).
   void set_vehicle_state(const traj::State& state, TimeNs stamp);
   /// Adopts a trajectory as committed (e.g. the last one on tn/trajectory after a restart).
@@ -274,6 +278,7 @@ class RecedingPlanner {
   bool waypoint_advanced_ = false;
   bool mission_new_ = false;
   std::optional<map::DualMap> maps_;
+  std::optional<map::DualMap> replaced_maps_;  // the map before maps_ (see take_replaced_map)
   double map_build_s_ = 0.0, safety_check_s_ = 0.0;
   bool have_state_ = false;
   traj::State vehicle_state_;
@@ -336,6 +341,34 @@ class RecedingPlanner {
 /// planner state, so a daemon can build maps on its own thread and hand them to set_map(DualMap).
 Expected<map::DualMap> planning_map(const map::OccupancySnapshot& snapshot, const VehicleConfig& vehicle,
                                     const PlannerOptions& planner, const RecedingOptions& options);
+/// The options planning_map() builds with.
+map::OccupancyPlanningOptions planning_map_options(const PlannerOptions& planner, const RecedingOptions& options);
+
+/// planning_map() for a stream of snapshots (tn/map at 10 Hz), kept up to date incrementally by a
+/// map::PlanningMapBuilder: each ingest gives exactly planning_map() of that snapshot, at the cost
+/// of what changed since the previous one. For a daemon's map thread (one per stream; not
+/// thread-safe). Allocation-free in the steady state when `out` is a recycled map of the same
+/// window (RecedingPlanner::take_replaced_map).
+class PlanningMapIngest {
+ public:
+  static Expected<PlanningMapIngest> create(const PlannerOptions& planner, const RecedingOptions& options);
+
+  /// Brings the map up to date with `snapshot` and copies it into `out` (reusing out's storage).
+  /// out.build_time_s = the update plus the copy [s]. An invalid snapshot (sizes that do not match
+  /// its dims, a resolution other than the planner's, ...) is refused with its error and counted in
+  /// rejected(); `out` is then untouched and the next valid snapshot is ingested as usual.
+  Status ingest(const map::OccupancySnapshot& snapshot, map::DualMap& out);
+
+  std::uint64_t ingested() const { return ingested_; }  ///< Snapshots turned into maps.
+  std::uint64_t rejected() const { return rejected_; }  ///< Snapshots refused.
+  /// What the last successful update did (full build or incremental, points changed, time).
+  const map::PlanningMapBuilder::UpdateStats& last_update() const { return builder_.last_update(); }
+
+ private:
+  explicit PlanningMapIngest(map::PlanningMapBuilder b) : builder_(std::move(b)) {}
+  map::PlanningMapBuilder builder_;
+  std::uint64_t ingested_ = 0, rejected_ = 0;
+};
 
 /// The part of `traj` from global time t0 on, re-parameterised to start at 0 (coefficients shifted
 /// exactly; the piece containing t0 is cut). Empty when t0 ≥ duration.
