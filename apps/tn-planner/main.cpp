@@ -3,8 +3,8 @@
 //   tn-planner --config config/planner_node.yaml [--planner config/planner.yaml]
 //              [--vehicle config/vehicle.yaml] [--mission config/missions/maze3.yaml]
 //
-// Reads tn/map (snapshots → planning DualMap, built on a map thread so the planning thread never
-// waits for it), tn/odometry, tn/mission (replaces the file's
+// Reads tn/map (snapshots → planning DualMap, kept up to date incrementally on a map thread so the
+// planning thread never waits for it), tn/odometry, tn/mission (replaces the file's
 // mission), tn/clock (SITL time when `clock: sim`). Publishes tn/trajectory (verified plans only,
 // plan id, start time on the tn clock), tn/planner/status (one per attempt: stage times, R3/SE(3)
 // per segment, reason) and tn/heartbeat. One planning thread does the work; it takes SCHED_FIFO
@@ -236,33 +236,52 @@ int main(int argc, char** argv) {
                               pub_traj.status(), pub_status.status(), pub_hb.status()})
     if (!s.ok()) return fail(1, s);
 
-  // Map thread: snapshot -> planning DualMap (tens of ms on a big window) off the planning thread;
-  // the planning thread takes the newest finished map (an older unfetched one is replaced).
+  // Map thread: tn/map -> planning DualMap off the planning thread, updated incrementally from what
+  // changed since the previous map (tn::planner::PlanningMapIngest). The planning thread takes the
+  // newest finished map (an older unfetched one is replaced) and hands the maps it replaces back
+  // (slot.spare), so that in the steady state maps and snapshots reuse their storage.
   struct MapSlot {
     std::mutex mu;
     std::optional<tn::map::DualMap> map;
+    std::optional<tn::map::DualMap> spare;                       // storage for the next map
     std::shared_ptr<const tn::map::OccupancySnapshot> snapshot;  // newest valid one (mission checks)
     std::uint64_t built = 0, bad = 0, replaced = 0;
     std::string last_error;
   } slot;
+  auto ingest = tn::planner::PlanningMapIngest::create(*popt, cfg->receding);
+  if (!ingest) return fail(2, ingest.status());
   std::thread mapper_thread([&] {
+    // Two snapshots alternate: one published in the slot, one converted into (recycled once no
+    // one else holds it any more).
+    std::shared_ptr<tn::map::OccupancySnapshot> next, published;
+    tn::map::DualMap built;
     while (!(*stop)->wait_for(0.002)) {
       auto m = sub_map->take_latest();
       if (!m) continue;
-      auto snap = tt::from_msg(*m);
-      tn::Expected<tn::map::DualMap> dm = snap ? tn::planner::planning_map(*snap, *vehicle, *popt, cfg->receding)
-                                               : tn::Expected<tn::map::DualMap>(snap.status());
-      std::shared_ptr<const tn::map::OccupancySnapshot> keep;
-      if (snap && dm) keep = std::make_shared<const tn::map::OccupancySnapshot>(std::move(*snap));
+      if (!next || next.use_count() > 1) next = std::make_shared<tn::map::OccupancySnapshot>();
+      {
+        std::lock_guard<std::mutex> lock(slot.mu);
+        if (slot.spare) {
+          built = std::move(*slot.spare);
+          slot.spare.reset();
+        }
+      }
+      tn::Status st = tt::from_msg(*m, *next);
+      if (st.ok()) st = ingest->ingest(*next, built);
       std::lock_guard<std::mutex> lock(slot.mu);
-      if (dm) {
-        slot.snapshot = std::move(keep);
-        if (slot.map) ++slot.replaced;
-        slot.map = std::move(*dm);
+      if (st.ok()) {
+        slot.snapshot = next;
+        if (slot.map) {
+          ++slot.replaced;
+          slot.spare = std::move(slot.map);
+        }
+        slot.map = std::move(built);
+        built = tn::map::DualMap{};
         ++slot.built;
+        std::swap(next, published);
       } else {
         ++slot.bad;
-        slot.last_error = dm.status().message();
+        slot.last_error = st.message();
         tn::log::warn("tn-planner: map dropped: ", slot.last_error);
       }
     }
@@ -347,6 +366,10 @@ int main(int argc, char** argv) {
         if (!slot.last_error.empty()) node.note_error(slot.last_error);
       }
       tn::planner::PlannerNodeOutputs out = node.tick(std::move(in), now);
+      if (out.replaced_map) {
+        std::lock_guard<std::mutex> lock(slot.mu);
+        slot.spare = std::move(out.replaced_map);
+      }
       if (out.plan) {
         tt::TrajectoryMeta meta;
         meta.stamp_ns = out.plan->stamp_ns;
