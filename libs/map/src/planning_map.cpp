@@ -22,17 +22,6 @@ inline int floor_div(long long a, int k) {
   return static_cast<int>((a % k != 0 && (a < 0) != (k < 0)) ? q - 1 : q);
 }
 
-// 64 bits of `v` (n words) from bit `pos`; bits before 0 or past the end read as 0.
-inline std::uint64_t load64(const std::uint64_t* v, std::size_t n, long long pos) {
-  if (pos <= -64 || pos >= static_cast<long long>(n) * 64) return 0;
-  if (pos < 0) return v[0] << static_cast<unsigned>(-pos);
-  const std::size_t w = static_cast<std::size_t>(pos) >> 6;
-  const unsigned o = static_cast<unsigned>(pos & 63);
-  std::uint64_t x = v[w] >> o;
-  if (o != 0 && w + 1 < n) x |= v[w + 1] << (64 - o);
-  return x;
-}
-
 // ORs bits [from, from + len) of `src` into `dst` from bit `to` (both ranges inside their arrays).
 void or_bits(const std::uint64_t* src, std::size_t from, std::size_t len, std::uint64_t* dst, std::size_t to) {
   while (len > 0) {
@@ -155,6 +144,21 @@ inline std::uint64_t tail_mask(std::size_t n) {
   return (n & 63) ? (std::uint64_t{1} << (n & 63)) - 1 : ~std::uint64_t{0};
 }
 
+// A shift of a bit array by d bits as (word offset, bit offset): bits from position 64·w + d are
+// words w + dq and w + dq + 1 shifted by o.
+struct BitShift {
+  std::ptrdiff_t dq;
+  unsigned o;
+};
+inline BitShift bit_shift(long long d) { return {static_cast<std::ptrdiff_t>(d >> 6), static_cast<unsigned>(d & 63)}; }
+// 64 bits of a zero-padded array from bit 64·w + d (the padding covers the shift; no bounds checks).
+inline std::uint64_t load_shifted(const std::uint64_t* p, std::ptrdiff_t w, BitShift s) {
+  const std::uint64_t* q = p + w + s.dq;
+  return s.o ? (q[0] >> s.o) | (q[1] << (64 - s.o)) : q[0];
+}
+// Padding words that cover a shift by up to ±nxy bits.
+inline std::size_t pad_words(long long nxy) { return static_cast<std::size_t>(nxy / 64) + 2; }
+
 // VoxelGrid::inflated's result (every cell within `k` cells, Chebyshev, of an occupied cell; cells
 // outside the window do not inflate inwards) as 3·k one-cell dilations along x, y, z on the linear
 // bit array: neighbours loaded shifted by ±1 cell, ±1 row, ±1 plane, across-face neighbours masked
@@ -167,15 +171,25 @@ void inflate(const std::vector<std::uint64_t>& raw, const Eigen::Vector3i& dims,
     std::copy(raw.begin(), raw.end(), out.begin());
     return;
   }
-  a.resize(W);
-  b.resize(W);
   const long long nx = dims.x(), nxy = nx * dims.y();
+  // Ping-pong buffers with zero padding on both sides (outside the window reads as free).
+  const std::size_t P = pad_words(nxy);
+  for (auto* v : {&a, &b}) {
+    v->resize(W + 2 * P);
+    std::fill(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(P), 0);
+    std::fill(v->end() - static_cast<std::ptrdiff_t>(P), v->end(), 0);
+  }
+  std::uint64_t* const pa = a.data() + P;
+  std::uint64_t* const pb = b.data() + P;
+  std::copy(raw.begin(), raw.end(), pa);
   const std::uint64_t tail = tail_mask(n);
-  const std::uint64_t* src = raw.data();
-  for (int axis = 0; axis < 3; ++axis)
+  const std::uint64_t* src = pa;
+  for (int axis = 0; axis < 3; ++axis) {
+    const long long step = axis == 0 ? 1 : axis == 1 ? nx : nxy;
+    const BitShift lo = bit_shift(-step), hi = bit_shift(step);
     for (int pass = 0; pass < k; ++pass) {
       const bool last = axis == 2 && pass == k - 1;
-      std::uint64_t* dst = last ? out.data() : (src == a.data() ? b.data() : a.data());
+      std::uint64_t* dst = last ? out.data() : (src == pa ? pb : pa);
       FaceCursor faces(ft);
       for (std::size_t w = 0; w < W; ++w) {
         std::uint64_t m0 = 0, m1 = 0, my0 = 0, my1 = 0;
@@ -185,20 +199,21 @@ void inflate(const std::vector<std::uint64_t>& raw, const Eigen::Vector3i& dims,
           dst[w] = v;
           continue;
         }
-        const long long l0 = static_cast<long long>(w) * 64;
-        std::uint64_t d;
+        const std::ptrdiff_t iw = static_cast<std::ptrdiff_t>(w);
+        std::uint64_t below = load_shifted(src, iw, lo), above = load_shifted(src, iw, hi);
         if (axis == 0) {
-          d = v | (load64(src, W, l0 - 1) & ~m0) | (load64(src, W, l0 + 1) & ~m1);
+          below &= ~m0;
+          above &= ~m1;
         } else if (axis == 1) {
-          d = v | (load64(src, W, l0 - nx) & ~my0) | (load64(src, W, l0 + nx) & ~my1);
-        } else {
-          d = v | load64(src, W, l0 - nxy) | load64(src, W, l0 + nxy);
+          below &= ~my0;
+          above &= ~my1;
         }
-        dst[w] = d;
+        dst[w] = v | below | above;
       }
       dst[W - 1] &= tail;
       src = dst;
     }
+  }
 }
 
 // LSD radix sort on non-negative keys below 2^bits (stable).
@@ -333,7 +348,7 @@ void PlanningMapBuilder::grids(const OccupancySnapshot& s) {
   for (auto [raw, inflated, dims] :
        {std::tuple{&map_.hrm_raw, &map_.hrm, s.dims}, {&map_.lrm_raw, &map_.lrm, s.lrm_dims}}) {
     inflated->assign(map_.bounds.min, map_.bounds.max, raw->resolution());
-    inflate(raw->words(), dims, opt_.dual.inflation_cells, inflated->words(), tmp_, inflate_scratch_,
+    inflate(raw->words(), dims, opt_.dual.inflation_cells, inflated->words(), inflate_a_, inflate_scratch_,
             raw == &map_.hrm_raw ? face_hrm_ : face_lrm_);
   }
 }
@@ -345,10 +360,16 @@ void PlanningMapBuilder::frontier(const OccupancySnapshot& s) {
   const std::size_t W = words_for(n);
   new_front_.assign(W, 0);
   if (!opt_.frontier_points) return;
-  free_.resize(W);
-  for (std::size_t w = 0; w < W; ++w) free_[w] = s.known[w] & ~s.occupied[w];
-  const std::uint64_t* f = free_.data();
   const long long nx = s.dims.x(), nxy = nx * s.dims.y();
+  // The free bits with zero padding on both sides (outside the window is not free).
+  const std::size_t P = pad_words(nxy);
+  free_.resize(W + 2 * P);
+  std::fill(free_.begin(), free_.begin() + static_cast<std::ptrdiff_t>(P), 0);
+  std::fill(free_.end() - static_cast<std::ptrdiff_t>(P), free_.end(), 0);
+  std::uint64_t* const f = free_.data() + P;
+  for (std::size_t w = 0; w < W; ++w) f[w] = s.known[w] & ~s.occupied[w];
+  const BitShift xm = bit_shift(-1), xp = bit_shift(1), ym = bit_shift(-nx), yp = bit_shift(nx), zm = bit_shift(-nxy),
+                 zp = bit_shift(nxy);
   const std::uint64_t tail = tail_mask(n);
   FaceCursor faces(face_hrm_);
   for (std::size_t w = 0; w < W; ++w) {
@@ -357,10 +378,10 @@ void PlanningMapBuilder::frontier(const OccupancySnapshot& s) {
     std::uint64_t unknown = ~s.known[w];
     if (w + 1 == W) unknown &= tail;
     if (!unknown) continue;
-    const long long l0 = static_cast<long long>(w) * 64;
-    const std::uint64_t nb = (load64(f, W, l0 - 1) & ~mx0) | (load64(f, W, l0 + 1) & ~mx1) |
-                             (load64(f, W, l0 - nx) & ~my0) | (load64(f, W, l0 + nx) & ~my1) | load64(f, W, l0 - nxy) |
-                             load64(f, W, l0 + nxy);
+    const std::ptrdiff_t iw = static_cast<std::ptrdiff_t>(w);
+    const std::uint64_t nb = (load_shifted(f, iw, xm) & ~mx0) | (load_shifted(f, iw, xp) & ~mx1) |
+                             (load_shifted(f, iw, ym) & ~my0) | (load_shifted(f, iw, yp) & ~my1) |
+                             load_shifted(f, iw, zm) | load_shifted(f, iw, zp);
     new_front_[w] = unknown & nb;
   }
 }

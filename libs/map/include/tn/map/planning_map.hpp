@@ -100,7 +100,7 @@ class PlanningMapBuilder {
   int k_ = 1;
   bool use_surface_ = false, grids_ok_ = false;
   std::int64_t frame_shift_ = 0;  // key in the previous frame − key in this one (same layout)
-  std::vector<std::uint64_t> inflate_scratch_;
+  std::vector<std::uint64_t> inflate_a_, inflate_scratch_;  // zero-padded ping-pong buffers
   detail::FaceTables face_hrm_, face_lrm_;
   Eigen::Vector3i blocks_ = Eigen::Vector3i::Zero();  // bucket grid (covers the window at any alignment)
   int ib_bits_ = 0, bx_bits_ = 0, by_bits_ = 0;
