@@ -9,6 +9,7 @@
 // older tn::map as a baseline.
 //   build-*/bin/bench_occupancy --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <array>
@@ -276,9 +277,12 @@ const IngestRecording& ingest_recording() {
 // planning thread (the previous one dropped). The snapshots are played forth and back, so that
 // consecutive maps are always neighbours in the flight. Modes: 0 = main's from-scratch build
 // (legacy_dual_map.hpp), 1 = dual_map_from_snapshot (from scratch), 2 = PlanningMapBuilder::update
-// plus the copy of its map that is handed on, into a recycled map (as tn-planner does). Counters: the median and max of
-// the per-map times [ms] over all iterations (the planner's map_ms; mode 2 also the update alone), points in the last
-// map, slides in the recording.
+// plus the copy of its map into a recycled map (as tn-planner does now), 3 = mode 0 on fresh memory:
+// the previous map is dropped and malloc_trim(0) returns free memory to the OS before each build
+// (untimed), so the build pays its page faults, as a from-scratch build does whenever the allocator
+// hands it new pages. Counters: the median and max of the per-map times [ms] over all iterations
+// (the planner's map_ms; mode 2 also the update alone), points in the last map, slides in the
+// recording.
 void BM_FlightIngest(benchmark::State& state) {
   const int mode = static_cast<int>(state.range(0));
   const IngestRecording& rec = ingest_recording();
@@ -303,8 +307,14 @@ void BM_FlightIngest(benchmark::State& state) {
   for (auto _ : state) {
     const std::size_t k = i++ % (2 * n - 2);
     const tn::map::OccupancySnapshot& s = rec.snaps[k < n ? k : 2 * n - 2 - k];
+    if (mode == 3) {  // untimed: drop the previous map and give free memory back to the OS
+      state.PauseTiming();
+      handed.reset();
+      malloc_trim(0);
+      state.ResumeTiming();
+    }
     const tn::Stopwatch sw;
-    if (mode == 0) {
+    if (mode == 0 || mode == 3) {
       auto d = tn::legacy::legacy_dual_map_from_snapshot(s, v, {});
       handed = std::move(*d);
     } else if (mode == 1) {
@@ -339,7 +349,7 @@ void BM_FlightIngest(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(points);
   state.counters["slides"] = static_cast<double>(rec.slides);
 }
-BENCHMARK(BM_FlightIngest)->ArgName("mode")->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FlightIngest)->ArgName("mode")->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
