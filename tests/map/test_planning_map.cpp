@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "flight_maps.hpp"
+#include "legacy_dual_map.hpp"
 #include "tn/map/occupancy.hpp"
 #include "tn/map/planning_map.hpp"
 
@@ -169,6 +170,47 @@ TEST(PlanningMap, FullBuildMatchesACellByCellReference) {
   std::sort(got.begin(), got.end(), less);
   std::sort(want.begin(), want.end(), less);
   EXPECT_TRUE(got == want) << got.size() << " vs " << want.size();
+}
+
+// The same map as main's from-scratch build (legacy_dual_map.hpp, verbatim): the four grids bit for
+// bit and the same obstacle points, up to rounding (main computed a centre from the window's
+// origin, this build from the world cell, so the doubles may differ in the last bits) and order
+// (main's PointIndex kept generation order, this one bucket order).
+TEST(PlanningMap, FullBuildEqualsMainsBuild) {
+  auto f = maptest::Flight::create(small_flight());
+  ASSERT_TRUE(f.ok());
+  std::size_t compared = 0, inexact = 0;
+  for (int k = 0; k < 12; ++k) {
+    ASSERT_TRUE(f->step().ok());
+    if (k % 4 != 3) continue;
+    const OccupancySnapshot s = f->map().snapshot();
+    auto now = dual_map_from_snapshot(s, VehicleConfig{});
+    auto main = legacy::legacy_dual_map_from_snapshot(s, VehicleConfig{}, {});
+    ASSERT_TRUE(now.ok() && main.ok());
+    EXPECT_TRUE(now->hrm_raw.words() == main->hrm_raw.words()) << k;
+    EXPECT_TRUE(now->hrm.words() == main->hrm.words()) << k;
+    EXPECT_TRUE(now->lrm_raw.words() == main->lrm_raw.words()) << k;
+    EXPECT_TRUE(now->lrm.words() == main->lrm.words()) << k;
+    // Sorted by position rounded to 1 µm, then compared within 1e-9 m.
+    auto sorted = [](PointCloud p) {
+      auto key = [](const V3& v) { return (v * 1e6).array().round().eval(); };
+      std::sort(p.begin(), p.end(), [&](const V3& a, const V3& b) {
+        const auto ka = key(a), kb = key(b);
+        return std::lexicographical_compare(ka.data(), ka.data() + 3, kb.data(), kb.data() + 3);
+      });
+      return p;
+    };
+    const PointCloud a = sorted(now->points.points()), b = sorted(main->points.points());
+    ASSERT_EQ(a.size(), b.size()) << k;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_LT((a[i] - b[i]).norm(), 1e-9)
+          << k << " point " << i << ": " << a[i].transpose() << " vs " << b[i].transpose();
+      inexact += a[i] != b[i];
+    }
+    compared += a.size();
+  }
+  EXPECT_GT(compared, 10000u);
+  std::printf("FullBuildEqualsMainsBuild: %zu points, %zu differ in the last bits\n", compared, inexact);
 }
 
 // Points filed by their cell's block can sit exactly on a bucket face (surface q = ±127); box,
