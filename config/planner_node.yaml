@@ -26,6 +26,8 @@ receding:
   retreat: 1.0           # [m] how far back (away from the waypoint, in known free space)
   approach: 1.5          # [m] after an SE(3) failure, next stop this far before the narrow place, straight back along the way through it (0 = off)
   hold_through_gaps: true # no distance/age replans while the committed plan still has SE(3) pieces ahead
+  off_plan: 0.5          # [m] vehicle this far from its committed plan (failsafe brake, guard stop): replan from it
+  off_plan_velocity: 0.0 # [m/s] ... or this far from the plan's velocity (0 = off: a join after a restart is 1 m/s off by design)
   standoff: 1.0          # [m] a local goal pulled back (obstacle or unknown ahead) is pulled back this much more:
                          # room to run up to a gap (SE(3) plans from rest right before a wall rarely converge)
   stop_speed: 0.3        # [m/s] goal reached below this speed

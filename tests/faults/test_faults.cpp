@@ -448,7 +448,10 @@ TEST_F(Faults, PlannerKilledTenTimes) {
 
 // The tracker SIGKILLed mid-flight and restarted: the driver's command failsafe brakes the vehicle
 // to a hover (hover_hold 2 s in this test's driver.yaml) until the new tracker commands again.
+// Over UDP like the other kill cases: over shared memory 1 of 8 repetitions aborted tn-driver with
+// Fast DDS's "Interprocess mutex timeout ... owner died" (the killed tracker's lock).
 TEST_F(Faults, TrackerKilledAndRestarted) {
+  use_udp();
   write_file(dir_ / "mission.yaml", mission_text(8.0, 0.0, 0.0));
   write_file(dir_ / "driver.yaml", replace_line(slurp(dir_ / "driver.yaml"), "hover_hold: 0.5", "hover_hold: 2.0"));
   const std::string js = fly({"--fault", "kill:tn-tracker@1.5+0.1"}, 60, 150);

@@ -300,6 +300,56 @@ TEST(Receding, ReplanStartsFromTheCommittedStateAtNowPlusLatency) {
   EXPECT_GT(second.plan_id, first.plan_id);
 }
 
+TEST(Receding, AVehicleOffItsPlanIsReplannedFromAtOnce) {
+  World w;
+  RecedingOptions o = options();
+  o.horizon_m = 5.0;
+  o.off_plan_m = 0.5;
+  o.off_plan_velocity_mps = 1.0;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+  TimeNs now = tn::s_to_ns(1.0);
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
+  p.set_vehicle_state(at_rest(Vector3d(1, 0, 1.5)), now);
+  const RecedingOutcome first = p.step(now);
+  ASSERT_TRUE(first.ok) << first.reason;
+  const tn::traj::Trajectory plan = p.committed();
+  const TimeNs t0 = p.committed_start_ns();
+  // On the plan (a few cm of tracking error): nothing to do.
+  TimeNs t = t0 + tn::s_to_ns(0.3);
+  tn::traj::State on = *p.committed_state(t);
+  tn::traj::State near = on;
+  near.p += Vector3d(0, 0.05, 0);
+  p.set_vehicle_state(near, t);
+  EXPECT_FALSE(p.off_plan());
+  EXPECT_NE(p.due(t), ReplanTrigger::kOffPlan);
+  // Braked by the driver's failsafe while the plan flew on: 0.8 m behind it, slower.
+  t = t0 + tn::s_to_ns(0.9);
+  on = *p.committed_state(t);
+  ASSERT_GT(on.v.norm(), 0.5) << "the plan should be in motion here";
+  tn::traj::State behind;
+  behind.p = on.p - 0.8 * on.v.normalized();
+  behind.v = 0.3 * on.v;
+  p.set_vehicle_state(behind, t);
+  EXPECT_TRUE(p.off_plan());
+  EXPECT_EQ(p.due(t), ReplanTrigger::kOffPlan);
+  const RecedingOutcome second = p.step(t);
+  ASSERT_TRUE(second.attempted);
+  ASSERT_TRUE(second.ok) << second.reason;
+  EXPECT_EQ(second.trigger, ReplanTrigger::kOffPlan);
+  const Vector3d expected_p = behind.p + behind.v * tn::ns_to_s(second.start_time_ns - t);
+  EXPECT_LT((second.start.p - expected_p).norm(), 1e-9);
+  EXPECT_LT((second.start.v - behind.v).norm(), 1e-9);
+  EXPECT_LT((second.traj.state(0).p - expected_p).norm(), 1e-5);
+  EXPECT_EQ(p.off_plan_starts(), 1u);
+  // The new plan starts where the vehicle is: on it again.
+  p.set_vehicle_state(*p.committed_state(second.start_time_ns), second.start_time_ns);
+  EXPECT_FALSE(p.off_plan());
+  (void)plan;
+}
+
 TEST(Receding, EveryPlanEndsAtRestWhileFlyingTheMission) {
   World w;
   RecedingOptions o = options();

@@ -108,10 +108,10 @@ PlannerNodeOutputs PlannerNode::tick(PlannerNodeInputs in, TimeNs now) {
 std::string PlannerNode::heartbeat_detail() const {
   const RecedingPlanner& rp = *rp_;
   return str(to_string(rp.state()), " plans ", published_, "/", rp.attempts(), " failures ", failures_, " late ",
-             rp.late_plans(), " loops ", rp.loops_rejected(), " recoveries ", rp.recoveries(), " maps ", maps_,
-             " map_ms ", map_ms_, " check_ms ", check_ms_, " waypoint ", rp.waypoint_index(), " latency_s ",
-             rp.expected_latency_s(), extra_detail_.empty() ? "" : " ", extra_detail_,
-             last_error_.empty() ? "" : " last: ", last_error_.substr(0, 160));
+             rp.late_plans(), " loops ", rp.loops_rejected(), " recoveries ", rp.recoveries(), " off_plan ",
+             rp.off_plan_starts(), " maps ", maps_, " map_ms ", map_ms_, " check_ms ", check_ms_, " waypoint ",
+             rp.waypoint_index(), " latency_s ", rp.expected_latency_s(), extra_detail_.empty() ? "" : " ",
+             extra_detail_, last_error_.empty() ? "" : " last: ", last_error_.substr(0, 160));
 }
 
 }  // namespace tn::planner

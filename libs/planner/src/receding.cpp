@@ -102,6 +102,8 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("retreat", retreat_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("approach", approach_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
+  TN_RETURN_IF_ERROR(n.get("off_plan", off_plan_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("off_plan_velocity", off_plan_velocity_mps, Range::Closed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("frontier_points", frontier_points));
   TN_RETURN_IF_ERROR(n.get("verify_cell_margin", verify_cell_margin));
@@ -154,6 +156,8 @@ const char* to_string(ReplanTrigger t) {
       return "mission";
     case ReplanTrigger::kMap:
       return "map";
+    case ReplanTrigger::kOffPlan:
+      return "off_plan";
   }
   return "?";
 }
@@ -431,6 +435,13 @@ std::optional<Eigen::Vector3d> RecedingPlanner::explore_goal() {
   return std::nullopt;
 }
 
+bool RecedingPlanner::off_plan() const {
+  if (committed_.empty() || !have_state_ || !(opt_.off_plan_m > 0 || opt_.off_plan_velocity_mps > 0)) return false;
+  const traj::State on = *committed_state(vehicle_stamp_);
+  return (opt_.off_plan_m > 0 && (vehicle_state_.p - on.p).norm() > opt_.off_plan_m) ||
+         (opt_.off_plan_velocity_mps > 0 && (vehicle_state_.v - on.v).norm() > opt_.off_plan_velocity_mps);
+}
+
 bool RecedingPlanner::committed_finished(TimeNs now) const {
   return committed_.empty() || ns_to_s(now - committed_start_ns_) >= committed_.duration();
 }
@@ -448,6 +459,7 @@ ReplanTrigger RecedingPlanner::due(TimeNs now) const {
   if (committed_.empty()) return failed_ ? ReplanTrigger::kRetry : ReplanTrigger::kFirst;
   if (mission_new_) return ReplanTrigger::kMission;
   if (unsafe_) return ReplanTrigger::kUnsafe;
+  if (off_plan() && ns_to_s(now - last_attempt_ns_) >= opt_.min_replan_period_s) return ReplanTrigger::kOffPlan;
   if (waypoint_advanced_) return ReplanTrigger::kWaypoint;
   if (failed_) return ReplanTrigger::kRetry;
   // A committed plan that already ends at the current waypoint (within the radius that counts it as
@@ -699,6 +711,15 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   if (committed_.empty()) {
     out.start = traj::State{};  // first plan: from the vehicle's position at rest (hover)
     out.start.p = vehicle_state_.p;
+  } else if (off_plan()) {
+    // Not on the committed plan any more: plan from the vehicle, extrapolated to the start time.
+    const traj::State on = *committed_state(vehicle_stamp_);
+    out.start = traj::State{};
+    out.start.v = vehicle_state_.v;
+    out.start.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(out.start_time_ns - vehicle_stamp_));
+    ++off_plan_starts_;
+    log::info("receding: the vehicle is ", (vehicle_state_.p - on.p).norm(), " m / ", (vehicle_state_.v - on.v).norm(),
+              " m/s off its plan: plan ", out.plan_id, " starts from it");
   } else {
     out.start = *committed_state(out.start_time_ns);
   }

@@ -113,6 +113,15 @@ struct RecedingOptions {
   /// While the committed plan still has SE(3) pieces (a narrow place) ahead, no distance / age
   /// replans (unsafe, waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
+  /// The vehicle is off its committed plan when its odometry is farther than off_plan_m (or faster
+  /// or slower by off_plan_velocity_mps) from the plan's state at the odometry's stamp — the
+  /// driver's failsafe braked it while the tracker was down, or the tracker's guard stopped it: the
+  /// next plan then starts from the vehicle (its position extrapolated to the start time, its
+  /// velocity, a = j = 0), at once, instead of from a plan the vehicle no longer flies (a restarted
+  /// tracker was handed plans 2.8 m off the vehicle and its joins carried it into the ceiling).
+  /// [m], [0, 10]; [m/s], [0, 10]; 0 = off.
+  double off_plan_m = 0.0;
+  double off_plan_velocity_mps = 0.0;
   double stop_speed_mps = 0.3;  ///< Goal reached only below this speed [m/s], (0, 10].
   /// Local goals from a flood of the reachable known free space (inflated HRM, unknown blocked)
   /// within the reach, scored by progress towards the waypoint − goal_offset_weight · distance from
@@ -145,7 +154,8 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, approach [m], hold_through_gaps, stop_speed [m/s], frontier_points,
+  /// retreat [m], retreat_after, approach [m], hold_through_gaps, off_plan [m], off_plan_velocity [m/s],
+  /// stop_speed [m/s], frontier_points,
   /// verify_cell_margin.
   Status load(const ConfigNode& node);
 };
@@ -159,7 +169,7 @@ enum class RecedingState {
 const char* to_string(RecedingState s);
 
 /// Why a plan was attempted.
-enum class ReplanTrigger { kNone, kFirst, kUnsafe, kDistance, kAge, kWaypoint, kRetry, kMission, kMap };
+enum class ReplanTrigger { kNone, kFirst, kUnsafe, kDistance, kAge, kWaypoint, kRetry, kMission, kMap, kOffPlan };
 const char* to_string(ReplanTrigger t);
 
 /// What one step() did.
@@ -258,6 +268,9 @@ class RecedingPlanner {
   std::uint64_t successes() const { return successes_; }
   std::uint64_t late_plans() const { return late_; }
   std::uint64_t loops_rejected() const { return loops_rejected_; }
+  std::uint64_t off_plan_starts() const { return off_plan_starts_; }  ///< Plans started from the vehicle.
+  /// The vehicle is off the committed plan (see RecedingOptions::off_plan_m); false when off.
+  bool off_plan() const;
   std::uint64_t recoveries() const { return recoveries_; }
 
  private:
@@ -333,6 +346,7 @@ class RecedingPlanner {
   std::optional<Eigen::Vector3d> explore_goal();
   double latency_ema_s_ = -1.0;
   std::uint64_t attempts_ = 0, successes_ = 0, late_ = 0, loops_rejected_ = 0, recoveries_ = 0;
+  std::uint64_t off_plan_starts_ = 0;
   RecedingState state_ = RecedingState::kIdle;
 };
 
