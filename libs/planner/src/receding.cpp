@@ -375,6 +375,7 @@ void RecedingPlanner::set_vehicle_state(const traj::State& state, TimeNs stamp) 
 void RecedingPlanner::set_committed(traj::Trajectory traj, TimeNs start_time_ns, std::uint64_t plan_id) {
   committed_ = std::move(traj);
   committed_start_ns_ = start_time_ns;
+  update_se3_end();  // an adopted plan through a gap is held through it like one of ours
   committed_id_ = plan_id;
   attempts_ = std::max(attempts_, plan_id);
   committed_goal_ = committed_.empty() ? Eigen::Vector3d::Zero() : committed_.position(committed_.duration());
@@ -412,25 +413,61 @@ bool RecedingPlanner::near_dead_end(const Eigen::Vector3d& p) const {
   return false;
 }
 
+std::optional<Eigen::Vector3d> RecedingPlanner::next_viewpoint(const Eigen::Vector3d& from) {
+  // A new cycle of viewpoints when there is none yet or the vehicle is elsewhere than where the
+  // last one started (the views are relative to where it is stuck).
+  for (int pass = 0; pass < 2; ++pass) {
+    if (!explore_ || (explore_->from - from).norm() > 1.5 || pass == 1) {
+      Explore e;
+      e.from = from;
+      Eigen::Vector3d to_wp = mission_.waypoints[waypoint_] - from;
+      to_wp.z() = 0;  // back / along are horizontal; up is up
+      e.normal = to_wp.norm() > 1e-6 ? Eigen::Vector3d(to_wp.normalized()) : Eigen::Vector3d::UnitX();
+      e.along = Eigen::Vector3d::UnitZ().cross(e.normal).normalized();
+      explore_ = e;
+    }
+    if (auto g = explore_goal()) {
+      ++recoveries_;
+      return g;
+    }
+  }
+  explore_.reset();
+  return std::nullopt;
+}
+
 std::optional<Eigen::Vector3d> RecedingPlanner::explore_goal() {
   if (!explore_) return std::nullopt;
   Explore& e = *explore_;
-  // Farther back (a wider view of what blocks the way), then along it either way (what lies off
-  // to the side shows at a shallower angle), then farther still.
-  const Eigen::Vector3d cand[] = {
-      e.from - 2.0 * e.normal, e.from - 1.5 * e.normal + 2.5 * e.along, e.from - 1.5 * e.normal - 2.5 * e.along,
-      e.from - 3.0 * e.normal, e.from - 1.0 * e.normal + 4.0 * e.along, e.from - 1.0 * e.normal - 4.0 * e.along};
-  constexpr int kCandidates = 6;
-  while (e.next < kCandidates) {
-    const Eigen::Vector3d c = cand[e.next++];
-    // The admissible point nearest the candidate (within 0.6 m).
-    if (admissible_goal(c)) return c;
-    for (double rho = 0.15; rho <= 0.6 + 1e-9; rho += 0.15)
-      for (int k = 0; k < 12; ++k) {
-        const double a = 2 * M_PI * k / 12;
-        const Eigen::Vector3d q = c + rho * (std::cos(a) * e.along + std::sin(a) * Eigen::Vector3d::UnitZ());
-        if (admissible_goal(q)) return q;
-      }
+  // Viewpoints that change what the LiDAR sees of what blocks the way, in this order: back and
+  // down, back (a wider view), along it either way (a gap far aside shows at a shallower angle),
+  // back and up, then farther. Height matters: the sensor's vertical field of view is narrow on one
+  // side (the Mid-360's −7°…52°), so close to a wall a gap below the vehicle is out of view whatever
+  // it does at that height. Offsets [m]: back (away from the waypoint, horizontally), side, up.
+  struct View {
+    double back, side, up;
+  };
+  static constexpr View kViews[] = {{1.5, 0.0, -0.7}, {2.0, 0.0, 0.0},   {1.5, 2.5, 0.0},  {1.5, -2.5, 0.0},
+                                    {1.5, 0.0, 0.7},  {2.5, 0.0, -0.7},  {1.0, 4.0, 0.0},  {1.0, -4.0, 0.0},
+                                    {2.0, 1.5, -0.7}, {2.0, -1.5, -0.7}, {2.0, 1.5, 0.7},  {2.0, -1.5, 0.7},
+                                    {3.0, 0.0, 0.0},  {3.0, 2.5, -0.5},  {3.0, -2.5, -0.5}};
+  constexpr int kViewCount = static_cast<int>(sizeof(kViews) / sizeof(kViews[0]));
+  while (e.next < kViewCount) {
+    const View& v = kViews[e.next++];
+    const Eigen::Vector3d c = e.from - v.back * e.normal + v.side * e.along + v.up * Eigen::Vector3d::UnitZ();
+    // The farthest admissible point on the way there, at least 0.5 m from where the vehicle stands
+    // (an obstacle, the floor or the map window cut the way short), else one within 0.45 m of the
+    // viewpoint.
+    const Eigen::Vector3d d = c - e.from;
+    const double len = d.norm();
+    for (double t = len; t >= 0.5; t -= opt_.goal_step_m) {
+      const Eigen::Vector3d q = e.from + (t / len) * d;
+      if (admissible_goal(q)) return q;
+    }
+    for (double rho = 0.15; rho <= 0.45 + 1e-9; rho += 0.15)
+      for (const Eigen::Vector3d& dir :
+           {e.normal, Eigen::Vector3d(-e.normal), e.along, Eigen::Vector3d(-e.along),
+            Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())})
+        if (admissible_goal(c + rho * dir)) return Eigen::Vector3d(c + rho * dir);
   }
   return std::nullopt;
 }
@@ -742,8 +779,22 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   const bool at_rest = !have_state_ || vehicle_state_.v.norm() < opt_.stop_speed_mps;
   if (opt_.retreat_after > 0 && fail_streak_ >= opt_.retreat_after && at_rest) {
     fail_streak_ = 0;
+    // The first time stuck here: back off; again (the plans from the back-off point failed too, or
+    // brought the vehicle back to the same place): the explore viewpoints around it, one per time,
+    // so the situation changes every time instead of repeating the same problem.
+    std::size_t here = 0;
+    for (const auto& q : stuck_at_) here += (q - out.start.p).norm() < 1.5;
+    if (stuck_at_.size() < 64) stuck_at_.push_back(out.start.p);
+    if (here > 0) {
+      if (auto eg = next_viewpoint(out.start.p)) {
+        goal = *eg;
+        out.recovery = "explore";
+        log::info("receding: recovery explore: ", opt_.retreat_after, " failures in a row at rest, stuck here ",
+                  here + 1, " times: viewpoint ", explore_->next, " at (", eg->transpose(), ")");
+      }
+    }
     const Eigen::Vector3d away = mission_.waypoints[waypoint_] - out.start.p;
-    if (away.norm() > 1e-6) {
+    if (!goal && away.norm() > 1e-6) {
       const Eigen::Vector3d back = -away.normalized();
       for (double d = opt_.retreat_m; d >= opt_.min_goal_distance_m; d -= opt_.goal_step_m) {
         const Eigen::Vector3d q = out.start.p + d * back;
@@ -830,6 +881,9 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       dead_ends_.clear();
       explore_.reset();
     }
+    bool past_stuck = !stuck_at_.empty();
+    for (const auto& d : stuck_at_) past_stuck = past_stuck && to_go < (mission_.waypoints[waypoint_] - d).norm() - 1.0;
+    if (past_stuck) stuck_at_.clear();
     auto lg = local_goal(out.start.p, reach);
     if (!lg && at_rest && committed_finished(now) && !near_dead_end(out.start.p) && dead_ends_.size() < 32) {
       dead_ends_.push_back(out.start.p);
@@ -841,23 +895,11 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       goal = lg;
     } else if (at_rest && committed_finished(now) && last_failure_no_goal_) {
       // Stuck before something whose way through is not known: look at it from elsewhere.
-      if (!explore_) {
-        Explore e;
-        e.from = out.start.p;
-        const Eigen::Vector3d to_wp = mission_.waypoints[waypoint_] - out.start.p;
-        e.normal = to_wp.norm() > 1e-6 ? Eigen::Vector3d(to_wp.normalized()) : Eigen::Vector3d::UnitX();
-        Eigen::Vector3d side = Eigen::Vector3d::UnitZ().cross(e.normal);
-        e.along = side.norm() > 1e-6 ? Eigen::Vector3d(side.normalized()) : Eigen::Vector3d::UnitY();
-        explore_ = e;
-        ++recoveries_;
-      }
-      if (auto eg = explore_goal()) {
+      if (auto eg = next_viewpoint(out.start.p)) {
         goal = *eg;
         out.recovery = "explore";
         log::info("receding: recovery explore: no known way on from (", out.start.p.transpose(), "); viewpoint ",
                   explore_->next, " at (", eg->transpose(), ")");
-      } else {
-        explore_.reset();
       }
     }
     if (!goal) {
@@ -965,20 +1007,22 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   return out;
 }
 
+void RecedingPlanner::update_se3_end() {
+  committed_se3_end_ns_ = 0;
+  double t_end = 0, t = 0;
+  for (const traj::Piece& pc : committed_.pieces()) {
+    t += pc.duration;
+    if (pc.kind == traj::PieceKind::kSE3) t_end = t;
+  }
+  if (t_end > 0) committed_se3_end_ns_ = committed_start_ns_ + s_to_ns(t_end);
+}
+
 void RecedingPlanner::commit(RecedingOutcome& out, TimeNs now) {
   out.ok = true;
   out.traj = out.result.traj;
   committed_ = out.traj;
   committed_start_ns_ = out.start_time_ns;
-  committed_se3_end_ns_ = 0;
-  {
-    double t_end = 0, t = 0;
-    for (const traj::Piece& pc : committed_.pieces()) {
-      t += pc.duration;
-      if (pc.kind == traj::PieceKind::kSE3) t_end = t;
-    }
-    if (t_end > 0) committed_se3_end_ns_ = committed_start_ns_ + s_to_ns(t_end);
-  }
+  update_se3_end();
   committed_id_ = out.plan_id;
   committed_goal_ = out.goal.p;
   last_plan_from_ = have_state_ ? vehicle_state_.p : out.start.p;

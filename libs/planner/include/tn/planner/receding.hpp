@@ -279,6 +279,7 @@ class RecedingPlanner {
   void update_waypoint();
   void commit(RecedingOutcome& out, TimeNs now);
   bool committed_finished(TimeNs now) const;
+  void update_se3_end();  // committed_se3_end_ns_ from committed_
 
   VehicleConfig vehicle_;       // as given
   VehicleConfig plan_vehicle_;  // with the mission's speed limit
@@ -344,6 +345,11 @@ class RecedingPlanner {
   std::vector<Eigen::Vector3d> dead_ends_;
   bool near_dead_end(const Eigen::Vector3d& p) const;
   std::optional<Eigen::Vector3d> explore_goal();
+  // The next explore viewpoint around `from` (a new cycle when the vehicle is elsewhere, or the
+  // cycle is used up); counts a recovery. None only when no viewpoint at all is admissible.
+  std::optional<Eigen::Vector3d> next_viewpoint(const Eigen::Vector3d& from);
+  // Where the vehicle was when retreat_after failures in a row at rest triggered a recovery.
+  std::vector<Eigen::Vector3d> stuck_at_;
   double latency_ema_s_ = -1.0;
   std::uint64_t attempts_ = 0, successes_ = 0, late_ = 0, loops_rejected_ = 0, recoveries_ = 0;
   std::uint64_t off_plan_starts_ = 0;
