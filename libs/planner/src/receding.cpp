@@ -284,6 +284,7 @@ Status RecedingPlanner::set_mission(const Mission& mission) {
   failed_ = false;
   reach_scale_ = 1.0;
   state_ = RecedingState::kIdle;
+  view_.reset();
   if (have_state_) update_waypoint();
   return Status::Ok();
 }
@@ -432,6 +433,13 @@ std::optional<Eigen::Vector3d> RecedingPlanner::next_viewpoint(const Eigen::Vect
     }
   }
   explore_.reset();
+  // Boxed in (a corner, the map window): forget the dead ends, so the local goals they excluded
+  // move the vehicle on and it gets stuck, if at all, somewhere with room for the views.
+  if (!dead_ends_.empty()) {
+    log::info("receding: no explore viewpoint is admissible around (", from.transpose(), "): forgetting ",
+              dead_ends_.size(), " dead end(s)");
+    dead_ends_.clear();
+  }
   return std::nullopt;
 }
 
@@ -440,16 +448,17 @@ std::optional<Eigen::Vector3d> RecedingPlanner::explore_goal() {
   Explore& e = *explore_;
   // Viewpoints that change what the LiDAR sees of what blocks the way, in this order: back and
   // down, back (a wider view), along it either way (a gap far aside shows at a shallower angle),
-  // back and up, then farther. Height matters: the sensor's vertical field of view is narrow on one
-  // side (the Mid-360's −7°…52°), so close to a wall a gap below the vehicle is out of view whatever
-  // it does at that height. Offsets [m]: back (away from the waypoint, horizontally), side, up.
+  // back and up, beside and below (where there is no room behind), then farther. Height matters: the sensor's vertical
+  // field of view is narrow on one side (the Mid-360's −7°…52°), so close to a wall a gap below the vehicle is out of
+  // view whatever it does at that height. Offsets [m]: back (away from the waypoint, horizontally), side, up.
   struct View {
     double back, side, up;
   };
-  static constexpr View kViews[] = {{1.5, 0.0, -0.7}, {2.0, 0.0, 0.0},   {1.5, 2.5, 0.0},  {1.5, -2.5, 0.0},
-                                    {1.5, 0.0, 0.7},  {2.5, 0.0, -0.7},  {1.0, 4.0, 0.0},  {1.0, -4.0, 0.0},
-                                    {2.0, 1.5, -0.7}, {2.0, -1.5, -0.7}, {2.0, 1.5, 0.7},  {2.0, -1.5, 0.7},
-                                    {3.0, 0.0, 0.0},  {3.0, 2.5, -0.5},  {3.0, -2.5, -0.5}};
+  static constexpr View kViews[] = {
+      {1.5, 0.0, -0.7}, {2.0, 0.0, 0.0},   {1.5, 2.5, 0.0},   {1.5, -2.5, 0.0},  {1.5, 0.0, 0.7},  {0.0, 2.5, 0.0},
+      {0.0, -2.5, 0.0}, {0.0, 0.0, -0.8},  {0.3, 1.2, -0.6},  {0.3, -1.2, -0.6}, {2.5, 0.0, -0.7}, {1.0, 4.0, 0.0},
+      {1.0, -4.0, 0.0}, {2.0, 1.5, -0.7},  {2.0, -1.5, -0.7}, {2.0, 1.5, 0.7},   {2.0, -1.5, 0.7}, {3.0, 0.0, 0.0},
+      {3.0, 2.5, -0.5}, {3.0, -2.5, -0.5}, {-0.3, 2.0, 0.5},  {-0.3, -2.0, 0.5}};
   constexpr int kViewCount = static_cast<int>(sizeof(kViews) / sizeof(kViews[0]));
   while (e.next < kViewCount) {
     const View& v = kViews[e.next++];
@@ -664,13 +673,13 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
     for (double s = s_from; s >= opt_.min_goal_distance_m - 1e-9; s -= opt_.goal_step_m) {
       const Eigen::Vector3d c = from + s * dir;
       s_found = s;
-      if (admissible_goal(c)) return c;
+      if (!near_dead_end(c) && admissible_goal(c)) return c;
       for (double rho = ring_step; rho <= opt_.goal_search_radius_m + 1e-9; rho += ring_step) {
         const int n = std::max(6, static_cast<int>(std::ceil(2 * M_PI * rho / ring_step)));
         for (int k = 0; k < n; ++k) {
           const double ang = 2 * M_PI * k / n;
           const Eigen::Vector3d q = c + rho * (std::cos(ang) * u + std::sin(ang) * w);
-          if (admissible_goal(q)) return q;
+          if (!near_dead_end(q) && admissible_goal(q)) return q;
         }
       }
     }
@@ -692,7 +701,7 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
           const double score = s - 0.5 * std::hypot(a, b);
           if (score <= best_score) continue;
           const Eigen::Vector3d q = from + s * dir + a * u + b * w;
-          if (admissible_goal(q)) {
+          if (!near_dead_end(q) && admissible_goal(q)) {
             best = q;
             best_score = score;
             progress = s;
@@ -872,6 +881,34 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   }
   approach_.reset();
   planning_start_v_ = out.start.v;
+  if (!goal && view_) {
+    // On the way to a recovery viewpoint (explore, back_off): the routine replans keep going there
+    // (each would otherwise pick the same local goal that left the vehicle stuck, and it never got
+    // to the view), unless the known free space now leads on — a goal at least 1 m closer to the
+    // waypoint than where it was stuck (the gap seen from the way there).
+    const Eigen::Vector3d wp = mission_.waypoints[waypoint_];
+    if (view_->waypoint != waypoint_ || (out.start.p - view_->goal).norm() < 0.3 ||
+        (committed_finished(now) && (committed_goal_ - view_->goal).norm() < 1e-6)) {
+      view_.reset();  // there (or the mission moved on): plan as usual from here
+    } else if (auto lg = local_goal(out.start.p, reach); lg && (wp - *lg).norm() < view_->stuck_to_go_m - 1.0) {
+      log::info("receding: recovery ", view_->kind, " ended on the way: a way on is known from (",
+                out.start.p.transpose(), ")");
+      view_.reset();
+      goal = lg;
+    } else if ((out.trigger == ReplanTrigger::kDistance || out.trigger == ReplanTrigger::kAge ||
+                out.trigger == ReplanTrigger::kMap) &&
+               (committed_goal_ - view_->goal).norm() < 1e-6 && !unsafe_) {
+      out.attempted = false;
+      out.reason = "on the way to a recovery viewpoint";
+      --attempts_;
+      return out;
+    } else if ((out.start.p - view_->goal).norm() >= opt_.min_goal_distance_m && admissible_goal(view_->goal)) {
+      goal = view_->goal;  // replanned there (the plan there became unsafe, failed, ...)
+      out.recovery = view_->kind;
+    } else {
+      view_.reset();
+    }
+  }
   if (!goal) {
     // Past every dead end (closer to the waypoint by a metre): forget them, and the exploration.
     const double to_go = (mission_.waypoints[waypoint_] - out.start.p).norm();
@@ -1003,6 +1040,12 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     }
   }
   commit(out, now);
+  if (out.recovery == "explore" || out.recovery == "back_off") {
+    if (!view_ || (view_->goal - out.goal.p).norm() > 1e-6)
+      view_ = PendingView{out.goal.p, out.recovery, (mission_.waypoints[waypoint_] - out.start.p).norm(), waypoint_};
+  } else {
+    view_.reset();
+  }
   out.wall_time_s = sw.elapsed_s();
   return out;
 }

@@ -348,6 +348,15 @@ class RecedingPlanner {
   // The next explore viewpoint around `from` (a new cycle when the vehicle is elsewhere, or the
   // cycle is used up); counts a recovery. None only when no viewpoint at all is admissible.
   std::optional<Eigen::Vector3d> next_viewpoint(const Eigen::Vector3d& from);
+  // The recovery viewpoint the committed plan flies to (explore, back_off), kept through routine
+  // replans until reached or a way on is known (see step()).
+  struct PendingView {
+    Eigen::Vector3d goal;
+    std::string kind;
+    double stuck_to_go_m = 0.0;  // distance to the waypoint where the vehicle was stuck [m]
+    std::size_t waypoint = 0;
+  };
+  std::optional<PendingView> view_;
   // Where the vehicle was when retreat_after failures in a row at rest triggered a recovery.
   std::vector<Eigen::Vector3d> stuck_at_;
   double latency_ema_s_ = -1.0;
