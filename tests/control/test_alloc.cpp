@@ -6,24 +6,10 @@
 #include <new>
 #include <random>
 
+#include "../common/count_allocations.hpp"
 #include "tn/control/mpc.hpp"
 #include "tn/control/qp.hpp"
 #include "tn/trajectory/lqmt.hpp"
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::control {
 namespace {
@@ -39,15 +25,15 @@ TEST(NoAllocation, QpSolve) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   ASSERT_EQ(qp.solve(H, g, lb, ub, x).status, QpStatus::kSolved);
   x.setZero();
-  const long before = g_allocations.load();
+  const long before = tn::test::allocations.load();
   const QpResult r = qp.solve(H, g, lb, ub, x);  // cold start again: many active-set changes
-  const long after = g_allocations.load();
+  const long after = tn::test::allocations.load();
   EXPECT_EQ(r.status, QpStatus::kSolved);
   EXPECT_GT(r.iterations, 1);
   EXPECT_EQ(after - before, 0);
   void* probe = ::operator new(64);  // the counter works
   ::operator delete(probe);
-  EXPECT_EQ(g_allocations.load() - after, 1);
+  EXPECT_EQ(tn::test::allocations.load() - after, 1);
 }
 
 TEST(NoAllocation, QpSolveWithGeneralConstraints) {
@@ -62,9 +48,9 @@ TEST(NoAllocation, QpSolveWithGeneralConstraints) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
   ASSERT_EQ(qp.solve(H, g, lb, ub, A, lA, uA, x).status, QpStatus::kSolved);
   x.setZero();
-  const long before = g_allocations.load();
+  const long before = tn::test::allocations.load();
   const QpResult r = qp.solve(H, g, lb, ub, A, lA, uA, x);
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(tn::test::allocations.load() - before, 0);
   EXPECT_EQ(r.status, QpStatus::kSolved);
 }
 
@@ -80,18 +66,18 @@ TEST(NoAllocation, MpcCycle) {
   VehicleState s;
   s.p = {0.1, -0.1, 1.4};
   for (int i = 0; i < 5; ++i) (void)mpc->compute(s, i * 10'000'000);
-  const long before = g_allocations.load();
+  const long before = tn::test::allocations.load();
   for (int i = 5; i < 100; ++i) {
     s.p = tr.position(i * 0.01) + Eigen::Vector3d(0.02, 0, 0);
     s.v = tr.velocity(i * 0.01);
     const MpcCommand c = mpc->compute(s, i * 10'000'000);
     ASSERT_TRUE(c.valid);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(tn::test::allocations.load() - before, 0);
   // Setting a reference of no more pieces than before does not allocate either.
-  const long b2 = g_allocations.load();
+  const long b2 = tn::test::allocations.load();
   mpc->set_reference(tr, 0, 0.0);
-  EXPECT_EQ(g_allocations.load() - b2, 0);
+  EXPECT_EQ(tn::test::allocations.load() - b2, 0);
 }
 
 }  // namespace

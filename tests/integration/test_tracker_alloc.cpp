@@ -6,23 +6,9 @@
 #include <cstdlib>
 #include <new>
 
+#include "../common/count_allocations.hpp"
 #include "closed_loop.hpp"
 #include "tn/trajectory/lqmt.hpp"
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::itest {
 namespace {
@@ -47,9 +33,9 @@ TEST(TrackerNoAllocation, StepInHoverAndTracking) {
   int steps = 0;
   for (int i = 0; i < 300; ++i) {  // 3 s: tracking, the end of the trajectory, then hover
     tracker->planner_heartbeat(driver->now());
-    const long before = g_allocations.load();
+    const long before = tn::test::allocations.load();
     const control::TrackerOutput& out = tracker->step(driver->now());
-    counted += g_allocations.load() - before;
+    counted += tn::test::allocations.load() - before;
     ++steps;
     ASSERT_TRUE(out.valid);
     sim::DriverCommand c;
@@ -62,7 +48,7 @@ TEST(TrackerNoAllocation, StepInHoverAndTracking) {
   EXPECT_EQ(tracker->output().mode, control::Mode::kBrakeHover);
   void* probe = ::operator new(32);  // the counter works
   ::operator delete(probe);
-  EXPECT_GT(g_allocations.load(), 0);
+  EXPECT_GT(tn::test::allocations.load(), 0);
 }
 
 // The issue-14 paths: commands for 3 ms later (the predictor), a plan joined from 0.4 m off it, the
@@ -80,9 +66,9 @@ TEST(TrackerNoAllocation, JoinGapGuardAndPrediction) {
     for (int i = 0; i < n; ++i) {
       tracker->planner_heartbeat(driver->now());
       if (command) {
-        const long before = g_allocations.load();
+        const long before = tn::test::allocations.load();
         const control::TrackerOutput& out = tracker->step(driver->now(), driver->now() + s_to_ns(0.003));
-        counted += g_allocations.load() - before;
+        counted += tn::test::allocations.load() - before;
         if (out.valid) {
           sim::DriverCommand c;
           c.thrust_mps2 = out.thrust_mps2;

@@ -7,27 +7,9 @@
 #include <new>
 #include <vector>
 
+#include "../common/count_allocations.hpp"
 #include "flight_maps.hpp"
 #include "tn/map/planning_map.hpp"
-
-namespace {
-std::atomic<long> g_allocs{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-// The replacements pair malloc with free; GCC's heuristic cannot see that once new is inlined.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::map {
 namespace {
@@ -58,8 +40,8 @@ TEST(PlanningMapAlloc, SteadyStateIngestDoesNotAllocate) {
   std::size_t incremental = 0;
   for (int pass = 0; pass < 3; ++pass) {
     if (pass == 2) {
-      g_allocs = 0;
-      g_counting = true;
+      tn::test::allocations = 0;
+      tn::test::counting = true;
     }
     for (std::size_t i = 0; i < 2 * snaps.size() - 2; ++i) {
       const std::size_t k = i < snaps.size() ? i : 2 * snaps.size() - 2 - i;
@@ -67,13 +49,13 @@ TEST(PlanningMapAlloc, SteadyStateIngestDoesNotAllocate) {
       handed = b->map();
       if (pass == 2) incremental += !b->last_update().full;
       if (!ok) {
-        g_counting = false;
+        tn::test::counting = false;
         FAIL() << "update " << k << " failed";
       }
     }
     if (pass == 2) {
-      g_counting = false;
-      allocs = g_allocs.load();
+      tn::test::counting = false;
+      allocs = tn::test::allocations.load();
     }
   }
   EXPECT_EQ(incremental, 2 * snaps.size() - 2);

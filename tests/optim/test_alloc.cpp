@@ -5,29 +5,8 @@
 #include <cstdlib>
 #include <new>
 
+#include "../common/count_allocations.hpp"
 #include "scenes.hpp"
-
-namespace {
-std::atomic<long> g_allocs{0};
-}
-
-// The replacements pair malloc with free; GCC's heuristic cannot see that once new is inlined.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::optim {
 namespace {
@@ -41,12 +20,12 @@ TEST(Allocation, CostEvaluationDoesNotAllocate) {
     ASSERT_TRUE(opt.setup(p, OptimOptions{}).ok());
     Eigen::VectorXd x = opt.initial_x(), g(opt.dimension());
     opt.cost(x, g);  // first call
-    const long before = g_allocs.load();
+    const long before = tn::test::allocations.load();
     for (int i = 0; i < 20; ++i) {
       x[i % x.size()] += 1e-3;
       opt.cost(x, g);
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << traj::to_string(kind);
+    EXPECT_EQ(tn::test::allocations.load() - before, 0) << traj::to_string(kind);
   }
 }
 

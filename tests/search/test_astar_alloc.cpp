@@ -6,26 +6,8 @@
 #include <new>
 #include <random>
 
+#include "../common/count_allocations.hpp"
 #include "tn/search/astar.hpp"
-
-namespace {
-std::atomic<long> g_allocs{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-// The replacements pair malloc with free; GCC's heuristic cannot see that once new is inlined.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::search {
 namespace {
@@ -56,8 +38,8 @@ TEST(AStarAlloc, SecondSearchDoesNotAllocate) {
   const std::int64_t first_expanded = a.expanded();
   const double first_cost = a.cost();
 
-  g_allocs = 0;
-  g_counting = true;
+  tn::test::allocations = 0;
+  tn::test::counting = true;
   const Status st = a.start(g, s, t, w);
   StepResult r;
   while ((r = a.step(100)).running()) {
@@ -65,13 +47,13 @@ TEST(AStarAlloc, SecondSearchDoesNotAllocate) {
   // A different, shorter query in the same window: still no allocation.
   const Status st2 = a.start(g, Index3(1, 1, 1), Index3(20, 10, 5), w);
   const StepResult r2 = a.run();
-  g_counting = false;
+  tn::test::counting = false;
 
   ASSERT_TRUE(st.ok());
   ASSERT_TRUE(st2.ok());
   EXPECT_TRUE(r.found());
   EXPECT_EQ(a.state(), r2.state);
-  EXPECT_EQ(g_allocs.load(), 0) << "A* allocated after warm-up";
+  EXPECT_EQ(tn::test::allocations.load(), 0) << "A* allocated after warm-up";
   // The second identical search reproduces the first.
   ASSERT_TRUE(a.start(g, s, t, w).ok());
   a.run();
@@ -84,23 +66,23 @@ TEST(AStarAlloc, ReserveAvoidsEvenTheFirstAllocation) {
   const map::VoxelGrid g = cluttered_grid();
   AStar a;
   a.reserve(g.num_cells());
-  g_allocs = 0;
-  g_counting = true;
+  tn::test::allocations = 0;
+  tn::test::counting = true;
   const Status st = a.start(g, Index3(1, 1, 1), g.size() - Index3(2, 2, 2), IndexBox::of(g));
   const StepResult r = a.run();
-  g_counting = false;
+  tn::test::counting = false;
   ASSERT_TRUE(st.ok());
   EXPECT_TRUE(r.found());
-  EXPECT_EQ(g_allocs.load(), 0);
+  EXPECT_EQ(tn::test::allocations.load(), 0);
 }
 
 TEST(AStarAlloc, CounterWorks) {
-  g_allocs = 0;
-  g_counting = true;
+  tn::test::allocations = 0;
+  tn::test::counting = true;
   auto* v = new std::vector<int>(100);
-  g_counting = false;
+  tn::test::counting = false;
   delete v;
-  EXPECT_GE(g_allocs.load(), 2);
+  EXPECT_GE(tn::test::allocations.load(), 2);
 }
 
 }  // namespace

@@ -6,23 +6,10 @@
 #include <new>
 #include <random>
 
+#include "../common/count_allocations.hpp"
 #include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/poly.hpp"
 #include "tn/verify/verify.hpp"
-
-// Counts heap allocations made by this test binary (Drake's limit_malloc idea, in miniature).
-// GCC flags free() on memory from operator new even though our operator new is malloc-based.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tn::verify {
 namespace {
@@ -236,14 +223,14 @@ TEST(Verify, DoesNotAllocateOnceWarm) {
   const map::PointIndex index(cloud);
   const Trajectory t({rolled});
   ASSERT_TRUE(verify(t, index, kVehicle).ok);  // warm-up
-  const long before = g_allocations.load();
+  const long before = tn::test::allocations.load();
   const VerifyReport rep = verify(t, index, kVehicle);
-  const long after = g_allocations.load();
+  const long after = tn::test::allocations.load();
   EXPECT_TRUE(rep.ok);
   EXPECT_EQ(after - before, 0);
   void* probe = ::operator new(64);  // the counter itself works (explicit calls are not elided)
   ::operator delete(probe);
-  EXPECT_EQ(g_allocations.load() - after, 1);
+  EXPECT_EQ(tn::test::allocations.load() - after, 1);
 }
 
 TEST(Verify, MalformedTrajectories) {
