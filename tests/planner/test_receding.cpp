@@ -465,6 +465,54 @@ TEST(Receding, ApproachPointLiesStraightBeforeTheNarrowPlace) {
   EXPECT_FALSE((*off)->approach_point(path).has_value());
 }
 
+// At rest before a wall with no way through it (the goal behind it): after a failure with no
+// local goal, the next attempt is an explore recovery to a viewpoint away from the wall, and the
+// routine replans on the way there keep to it instead of going back to the wall.
+TEST(Receding, StuckBeforeAClosedWallItExploresAndKeepsToTheViewpoint) {
+  World w(0.0);  // the wall at x = 5 has no opening
+  RecedingOptions o = options();
+  o.min_replan_period_s = 0.0;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+  const auto snap = w.map.snapshot();
+  const Vector3d stuck(4.4, 0, 1.5);
+  TimeNs now = tn::s_to_ns(1.0);
+  ASSERT_TRUE(p.set_map(snap, now).ok());
+  p.set_vehicle_state(at_rest(stuck), now);
+  ASSERT_TRUE(p.admissible_goal(stuck));
+  RecedingOutcome out;
+  int failures = 0;
+  for (int k = 0; k < 4 && !out.ok; ++k) {
+    out = p.step(now);
+    if (!out.ok) {
+      ++failures;
+      EXPECT_TRUE(out.attempted);
+      EXPECT_NE(out.reason.find("no known free space"), std::string::npos) << out.reason;
+    }
+    now += tn::s_to_ns(0.3);
+    p.set_vehicle_state(at_rest(stuck), now);
+  }
+  ASSERT_TRUE(out.ok) << out.reason;
+  EXPECT_GE(failures, 1);
+  EXPECT_EQ(out.recovery, "explore");
+  EXPECT_GE(p.recoveries(), 1u);
+  EXPECT_TRUE(p.admissible_goal(out.goal.p));
+  EXPECT_GE((out.goal.p - stuck).norm(), 0.5);
+  EXPECT_LT(out.goal.p.x(), stuck.x() - 0.3) << "the first views are away from the wall";
+  expect_ends_at_rest_in_known_free(out.traj, snap, w.vehicle.radius_m);
+  // A new map on the way there: no attempt, the viewpoint plan stays committed.
+  const TimeNs t = out.start_time_ns + tn::s_to_ns(0.3 * out.traj.duration());
+  p.set_vehicle_state(*p.committed_state(t), t);
+  ASSERT_TRUE(p.set_map(snap, t).ok());
+  ASSERT_NE(p.due(t), ReplanTrigger::kNone);
+  const RecedingOutcome on = p.step(t);
+  EXPECT_FALSE(on.attempted) << on.reason;
+  EXPECT_EQ(on.reason, "on the way to a recovery viewpoint");
+  EXPECT_EQ(p.committed_plan_id(), out.plan_id);
+}
+
 TEST(Receding, AFailedPlanKeepsTheCommittedOneAndRetriesLater) {
   World w;
   RecedingOptions o = options();
