@@ -472,6 +472,7 @@ TEST(Receding, StuckBeforeAClosedWallItExploresAndKeepsToTheViewpoint) {
   World w(0.0);  // the wall at x = 5 has no opening
   RecedingOptions o = options();
   o.min_replan_period_s = 0.0;
+  o.off_plan_m = 0.5;
   auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
   ASSERT_TRUE(rp.ok());
   RecedingPlanner& p = **rp;
@@ -511,6 +512,18 @@ TEST(Receding, StuckBeforeAClosedWallItExploresAndKeepsToTheViewpoint) {
   EXPECT_FALSE(on.attempted) << on.reason;
   EXPECT_EQ(on.reason, "on the way to a recovery viewpoint");
   EXPECT_EQ(p.committed_plan_id(), out.plan_id);
+  // The tracker braked to a hover (its divergence guard) and the plan flew on without the vehicle:
+  // planned again from where the vehicle is, never skipped (else it hovers off the plan for good).
+  const TimeNs t2 = out.start_time_ns + tn::s_to_ns(out.traj.duration() + 1.0);
+  const Vector3d held = p.committed_state(t)->p;
+  p.set_vehicle_state(at_rest(held), t2);
+  ASSERT_TRUE(p.off_plan());
+  ASSERT_TRUE(p.set_map(snap, t2).ok());
+  ASSERT_EQ(p.due(t2), ReplanTrigger::kOffPlan);
+  const RecedingOutcome again = p.step(t2);
+  EXPECT_TRUE(again.attempted) << again.reason;
+  EXPECT_LT((again.start.p - held).norm(), 1e-9);
+  EXPECT_EQ(p.off_plan_starts(), 1u);
 }
 
 TEST(Receding, AFailedPlanKeepsTheCommittedOneAndRetriesLater) {

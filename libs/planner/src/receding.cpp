@@ -754,6 +754,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   map_new_ = false;
   last_attempt_ns_ = now;
   out.start_time_ns = now + s_to_ns(expected_latency_s());
+  bool from_vehicle = false;
   if (committed_.empty()) {
     out.start = traj::State{};  // first plan: from the vehicle's position at rest (hover)
     out.start.p = vehicle_state_.p;
@@ -764,11 +765,20 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     out.start.v = vehicle_state_.v;
     out.start.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(out.start_time_ns - vehicle_stamp_));
     ++off_plan_starts_;
+    from_vehicle = true;
     log::info("receding: the vehicle is ", (vehicle_state_.p - on.p).norm(), " m / ", (vehicle_state_.v - on.v).norm(),
               " m/s off its plan: plan ", out.plan_id, " starts from it");
   } else {
     out.start = *committed_state(out.start_time_ns);
   }
+  // No attempt after all (the plan being flown already does what this one would): not counted.
+  auto skip = [&](const char* why) {
+    out.attempted = false;
+    out.reason = why;
+    --attempts_;
+    if (from_vehicle) --off_plan_starts_;
+    return out;
+  };
   auto fail = [&](std::string why, bool shrink = true) {
     ++fail_streak_;
     out.ok = false;
@@ -829,11 +839,11 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       if ((out.start.p - gp.axis.standoff).norm() < 0.3 && resting) {
         gp.stage = 1;
         gp.stage_since = now;
-      } else if ((committed_goal_ - gp.axis.standoff).norm() < 1e-6 && !committed_.empty() && !unsafe_) {
-        out.attempted = false;  // on the way to the standoff already
-        out.reason = "lining up before the gap";
-        --attempts_;
-        return out;
+      } else if ((committed_goal_ - gp.axis.standoff).norm() < 1e-6 && !committed_.empty() && !unsafe_ &&
+                 out.trigger != ReplanTrigger::kOffPlan) {
+        // On the way to the standoff already (off that plan — the tracker braked, a gust — it is
+        // planned again from the vehicle: skipping then would leave it hovering off the plan).
+        return skip("lining up before the gap");
       } else if (admissible_goal(gp.axis.standoff)) {
         goal = gp.axis.standoff;
         out.recovery = "approach";
@@ -860,10 +870,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
           out.recovery.clear();
         }
       } else if (ns_to_s(now - gp.stage_since) < 3.0) {
-        out.attempted = false;  // looking through the gap until the space behind it on the axis is known
-        out.reason = "looking through the gap";
-        --attempts_;
-        return out;
+        return skip("looking through the gap");  // until the space behind it on the axis is known
       } else {
         log::info("receding: recovery gave up: the space behind the gap at (", gp.axis.center.transpose(),
                   ") stayed unknown");
@@ -898,10 +905,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     } else if ((out.trigger == ReplanTrigger::kDistance || out.trigger == ReplanTrigger::kAge ||
                 out.trigger == ReplanTrigger::kMap) &&
                (committed_goal_ - view_->goal).norm() < 1e-6 && !unsafe_) {
-      out.attempted = false;
-      out.reason = "on the way to a recovery viewpoint";
-      --attempts_;
-      return out;
+      return skip("on the way to a recovery viewpoint");
     } else if ((out.start.p - view_->goal).norm() >= opt_.min_goal_distance_m && admissible_goal(view_->goal)) {
       goal = view_->goal;  // replanned there (the plan there became unsafe, failed, ...)
       out.recovery = view_->kind;
