@@ -12,6 +12,7 @@ limits:
   thrust_min: 4.905   # [m/s^2] 0.5 g
   thrust_max: 29.43   # [m/s^2] 3 g: thrust-to-weight 3
   body_rate_max: 8.0  # [rad/s] per axis
+  tilt_max: 75.0      # [deg] thrust axis from the vertical, for plans (tracker.yaml guard.max_tilt lies above)
 dynamics:
   motor_time_constant: 0.03  # first-order thrust lag [s]
   drag: 0.1                  # linear drag coefficient [1/s]

@@ -79,16 +79,16 @@ TEST(Guard, NotFollowingNaNAttitudeAndOptions) {
   EXPECT_TRUE(last.tripped);
   EXPECT_EQ(last.quantity, GuardQuantity::kAttitude);
   EXPECT_STREQ(to_string(last.quantity), "attitude");
-  // The vehicle's own tilt beyond 80° trips after 30 ms, even with no error (a reference it cannot fly).
+  // The vehicle's own tilt beyond 85° trips after 30 ms, even with no error (a reference it cannot fly).
   DivergenceGuard t;
   GuardTrip tt;
   int cycles = 0;
   for (int i = 0; i < 10 && !tt.tripped; ++i, ++cycles)
-    tt = t.update(s_to_ns(i * 0.01), true, 0, 0, 0, 85.0 * M_PI / 180);
+    tt = t.update(s_to_ns(i * 0.01), true, 0, 0, 0, 88.0 * M_PI / 180);
   EXPECT_TRUE(tt.tripped);
   EXPECT_EQ(tt.quantity, GuardQuantity::kTilt);
   EXPECT_EQ(cycles, 4);
-  EXPECT_FALSE(DivergenceGuard().update(0, true, 0, 0, 0, 75.0 * M_PI / 180).tripped);
+  EXPECT_FALSE(DivergenceGuard().update(0, true, 0, 0, 0, 80.0 * M_PI / 180).tripped);
 
   auto node = ConfigNode::parse("position: 0.8\ntime: 0.5\nresume:\n  position: 0.2\n", "guard.yaml");
   ASSERT_TRUE(node.ok());

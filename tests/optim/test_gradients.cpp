@@ -37,6 +37,7 @@ void tighten(OptimProblem& p) {
   p.j_max = 10.0;
   p.thrust_min = 9.6;
   p.thrust_max = 10.1;
+  p.tilt_max = 0.05;  // ~3 deg: the tilt penalty (thrust family) active too
   p.body_rate_max = 0.4;
 }
 

@@ -119,6 +119,7 @@ TEST(Verify, SpeedPeakBetweenSamplesIsFoundExactly) {
   veh.a_max_mps2 = 100;
   veh.j_max_mps3 = 5000;
   veh.thrust_max_mps2 = 500;
+  veh.tilt_max_deg = 89.9;
   veh.body_rate_max_radps = 1000;
   VerifierOptions o;
   o.max_step_m = 1.0;  // grid: min_samples_per_piece (20) instants, none at the peak
@@ -273,6 +274,20 @@ TEST(Verify, OutOfBoundsAndThrust) {
   EXPECT_NEAR(rep.min_thrust, 0.2 * kGravity, 1e-9);
 }
 
+TEST(Verify, ThrustAxisTiltLimit) {
+  // A braking dive: a = (18, 0, -6) m/s^2 keeps |a| < a_max and the thrust |a + g e3| = 18.4 m/s^2
+  // within [0.5 g, 3 g], but tilts the thrust axis atan(18 / 3.81) = 78.0 deg from the vertical.
+  const Trajectory dive({quadratic_piece({5, 5, 2}, {0, 0, 0}, {18, 0, -6}, 0.3)});
+  VerifyReport rep = verify(dive, map::PointIndex{}, kVehicle);  // tilt_max 75 deg
+  ASSERT_FALSE(rep.ok);
+  EXPECT_EQ(rep.worst->kind, Violation::kThrust) << rep.summary();
+  EXPECT_NE(rep.worst->message.find("tilt"), std::string::npos) << rep.summary();
+  EXPECT_NEAR(rep.max_tilt_deg, std::atan2(18.0, kGravity - 6.0) * 180.0 / M_PI, 1e-9);
+  VehicleConfig veh = kVehicle;
+  veh.tilt_max_deg = 80.0;
+  EXPECT_TRUE(verify(dive, map::PointIndex{}, veh).ok) << verify(dive, map::PointIndex{}, veh).summary();
+}
+
 TEST(Verify, BodyRateLimit) {
   // A tight fast turn: constant speed 5 m/s on a circle of radius 0.5 m → yaw rate 10 rad/s > 8.
   // Approximated by a 7th-order piece through the circle's state at both ends.
@@ -290,6 +305,7 @@ TEST(Verify, BodyRateLimit) {
   veh.a_max_mps2 = 100;
   veh.j_max_mps3 = 2000;
   veh.thrust_max_mps2 = 100;
+  veh.tilt_max_deg = 89.9;
   const VerifyReport rep = verify(Trajectory({traj::min_snap_fixed_time(a, b, T)}), map::PointIndex{}, veh);
   ASSERT_FALSE(rep.ok);
   EXPECT_EQ(rep.worst->kind, Violation::kBodyRate) << rep.summary();

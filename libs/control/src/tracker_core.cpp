@@ -69,6 +69,13 @@ TrackerCore::TrackerCore(const VehicleConfig& vehicle, const TrackerOptions& opt
 
 Expected<TrackerCore> TrackerCore::create(const VehicleConfig& vehicle, const TrackerOptions& options) {
   TN_RETURN_IF_ERROR(vehicle.validate());
+  if (options.guard.enabled && options.guard.max_tilt_deg <= vehicle.tilt_max_deg)
+    return InvalidArgument("guard.max_tilt = ", options.guard.max_tilt_deg,
+                           " deg must lie above the vehicle's limits.tilt_max = ", vehicle.tilt_max_deg,
+                           " deg (plans tilt that far)");
+  if (options.mpc.max_reference_tilt_rad * 180.0 / M_PI < vehicle.tilt_max_deg)
+    return InvalidArgument("mpc.limits.reference_tilt = ", options.mpc.max_reference_tilt_rad * 180.0 / M_PI,
+                           " deg must not lie below the vehicle's limits.tilt_max = ", vehicle.tilt_max_deg, " deg");
   TN_RETURN_IF_ERROR(options.validate());
   auto mpc = Mpc::create(vehicle, options.mpc);
   if (!mpc) return mpc.status();

@@ -15,8 +15,8 @@ Status VehicleConfig::validate(const std::string& where) const {
     return InvalidArgument(where, ": body.half_height = ", half_height_m, " must not exceed body.radius = ", radius_m,
                            " m");
   if (thrust_min_mps2 >= thrust_max_mps2)
-    return InvalidArgument(where, ": limits.thrust_min = ", thrust_min_mps2, " must be below limits.thrust_max = ",
-                           thrust_max_mps2, " m/s^2");
+    return InvalidArgument(where, ": limits.thrust_min = ", thrust_min_mps2,
+                           " must be below limits.thrust_max = ", thrust_max_mps2, " m/s^2");
   return Status::Ok();
 }
 
@@ -30,11 +30,13 @@ Expected<VehicleConfig> load_vehicle_config(const std::string& path) {
   TN_RETURN_IF_ERROR(c.get("mass", v.mass_kg, Range::OpenClosed(0, 100), "kg"));
   TN_RETURN_IF_ERROR(c.get("inertia", v.inertia_kgm2, Range::OpenClosed(0, 100), "kg*m^2"));
   TN_RETURN_IF_ERROR(c.get("limits.thrust_min", v.thrust_min_mps2, Range::ClosedOpen(0, 10 * kGravity), "m/s^2"));
-  TN_RETURN_IF_ERROR(c.get("limits.thrust_max", v.thrust_max_mps2, Range::OpenClosed(kGravity, 10 * kGravity), "m/s^2"));
+  TN_RETURN_IF_ERROR(
+      c.get("limits.thrust_max", v.thrust_max_mps2, Range::OpenClosed(kGravity, 10 * kGravity), "m/s^2"));
   TN_RETURN_IF_ERROR(c.get("limits.body_rate_max", v.body_rate_max_radps, Range::OpenClosed(0, 30), "rad/s"));
   TN_RETURN_IF_ERROR(c.get("limits.v_max", v.v_max_mps, Range::OpenClosed(0, 30), "m/s"));
   TN_RETURN_IF_ERROR(c.get("limits.a_max", v.a_max_mps2, Range::OpenClosed(0, 100), "m/s^2"));
   TN_RETURN_IF_ERROR(c.get("limits.j_max", v.j_max_mps3, Range::OpenClosed(0, 2000), "m/s^3"));
+  TN_RETURN_IF_ERROR(c.get("limits.tilt_max", v.tilt_max_deg, Range::Open(0, 90), "deg"));
   TN_RETURN_IF_ERROR(c.get("dynamics.motor_time_constant", v.motor_time_constant_s, Range::Closed(0, 0.5), "s"));
   TN_RETURN_IF_ERROR(c.get("dynamics.drag", v.drag_coeff_per_s, Range::Closed(0, 5), "1/s"));
   TN_RETURN_IF_ERROR(c.finish());

@@ -91,6 +91,7 @@ void OptimProblem::set_vehicle(const VehicleConfig& v) {
   j_max = v.j_max_mps3;
   thrust_min = v.thrust_min_mps2;
   thrust_max = v.thrust_max_mps2;
+  tilt_max = v.tilt_max_deg * M_PI / 180.0;
   body_rate_max = v.body_rate_max_radps;
 }
 
@@ -273,6 +274,7 @@ double TrajectoryOptimizer::Impl::penalties() {
   const double lim_v = shrink * prob.v_max, lim_a = shrink * prob.a_max, lim_j = shrink * prob.j_max,
                lim_fmax = shrink * prob.thrust_max, lim_fmin = prob.thrust_min / shrink,
                lim_w = shrink * prob.body_rate_max;
+  const double cos_tilt = std::cos(shrink * prob.tilt_max);
   const double w_c = opt.weight_corridor, w_v = opt.weight_velocity, w_a = opt.weight_acceleration,
                w_j = opt.weight_jerk, w_f = opt.weight_thrust, w_w = opt.weight_body_rate;
   const auto& c = minco.coeffs();
@@ -352,6 +354,11 @@ double TrajectoryOptimizer::Impl::penalties() {
         if (smoothed_l1(lim_fmin - fz, mu, f, df)) {
           pf[kFamThrust] += w_f * f;
           ga -= (w_f * df / fz) * z;
+        }
+        // Tilt: the thrust axis within tilt_max of the vertical, cos(tilt_max)·|z| ≤ z_z.
+        if (smoothed_l1(cos_tilt * fz - z.z(), mu, f, df)) {
+          pf[kFamThrust] += w_f * f;
+          ga += (w_f * df) * (cos_tilt / fz * z - Eigen::Vector3d::UnitZ());
         }
       }
       // Body rate.
@@ -461,7 +468,8 @@ double TrajectoryOptimizer::Impl::worst(const traj::Trajectory& t, std::string* 
   const int K = opt.check_samples_per_piece;
   double viol[kFamCount], tol[kFamCount];
   int viol_piece[kFamCount];
-  double thrust_high = 0.0, thrust_low = 0.0;
+  double thrust_high = 0.0, thrust_low = 0.0, tilt_high = 0.0;
+  const double cos_tilt = std::cos(prob.tilt_max);
   for (int f = 0; f < kFamCount; ++f) {
     viol[f] = 0.0;
     viol_piece[f] = -1;
@@ -501,6 +509,8 @@ double TrajectoryOptimizer::Impl::worst(const traj::Trajectory& t, std::string* 
       note(kFamThrust, std::max(fz - prob.thrust_max, prob.thrust_min - fz), static_cast<int>(i));
       thrust_high = std::max(thrust_high, fz - prob.thrust_max);
       thrust_low = std::max(thrust_low, prob.thrust_min - fz);
+      note(kFamThrust, cos_tilt * fz - z.z(), static_cast<int>(i));
+      tilt_high = std::max(tilt_high, std::acos(std::clamp(z.z() / fz, -1.0, 1.0)) - prob.tilt_max);
       note(kFamRate,
            std::sqrt(
                body_rate_sq(st.v, st.a, st.j, opt.yaw_rate_epsilon_mps, kGravity, false, opt.body_rate_includes_yaw)
@@ -513,8 +523,9 @@ double TrajectoryOptimizer::Impl::worst(const traj::Trajectory& t, std::string* 
   int wf = -1;
   bool ok = true;
   // Thrust: each bound with its own relative slack (as the verifier checks them).
-  const bool thrust_bad =
-      thrust_high > opt.limit_tolerance_rel * prob.thrust_max || thrust_low > opt.limit_tolerance_rel * prob.thrust_min;
+  const bool thrust_bad = thrust_high > opt.limit_tolerance_rel * prob.thrust_max ||
+                          thrust_low > opt.limit_tolerance_rel * prob.thrust_min ||
+                          tilt_high > opt.limit_tolerance_rel * prob.tilt_max;
   for (int f = 0; f < kFamCount; ++f) {
     const bool bad = f == kFamThrust ? thrust_bad : viol[f] > tol[f];
     if (bad) ok = false;
@@ -589,6 +600,8 @@ Status validate_problem(const OptimProblem& p) {
     return InvalidArgument("OptimProblem: v_max, a_max, j_max and body_rate_max must be > 0");
   if (!(p.thrust_min >= 0) || !(p.thrust_max > p.thrust_min))
     return InvalidArgument("OptimProblem: need 0 <= thrust_min < thrust_max, got ", p.thrust_min, ", ", p.thrust_max);
+  if (!(p.tilt_max > 0 && p.tilt_max < M_PI / 2))
+    return InvalidArgument("OptimProblem: tilt_max = ", p.tilt_max, " rad is outside (0, pi/2)");
   if (!p.corridor_progress.empty()) {
     if (p.corridor_progress.size() != p.corridors.size())
       return InvalidArgument("OptimProblem: corridor_progress has ", p.corridor_progress.size(), " entries for ",

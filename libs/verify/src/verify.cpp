@@ -136,7 +136,7 @@ std::string VerifyReport::summary() const {
   if (ok) {
     s = str("ok: ", samples, " samples, ", collision_queries, " collision queries over ", duration_s, " s; max |v| ",
             max_speed, " m/s, |a| ", max_accel, " m/s^2, |j| ", max_jerk, " m/s^3, thrust [", min_thrust, ", ",
-            max_thrust, "] m/s^2, body rate ", max_body_rate, " rad/s");
+            max_thrust, "] m/s^2, tilt ", max_tilt_deg, " deg, body rate ", max_body_rate, " rad/s");
     if (std::isfinite(min_clearance)) s += str(", min clearance ", min_clearance, " m");
     return s;
   }
@@ -242,6 +242,14 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
     if (thrust < vehicle.thrust_min_mps2 * (1 - tol))
       chk.add(Violation::kThrust, tglob, i, st.p, vehicle.thrust_min_mps2 - thrust, [&] {
         return str("thrust ", thrust, " m/s^2 is below thrust_min = ", vehicle.thrust_min_mps2, " m/s^2");
+      });
+    const double tilt_deg =
+        thrust > 0 ? std::acos(std::clamp((st.a.z() + kGravity) / thrust, -1.0, 1.0)) * 180.0 / M_PI : 180.0;
+    rep.max_tilt_deg = std::max(rep.max_tilt_deg, tilt_deg);
+    if (tilt_deg > vehicle.tilt_max_deg * (1 + tol))
+      chk.add(Violation::kThrust, tglob, i, st.p, tilt_deg - vehicle.tilt_max_deg, [&] {
+        return str("thrust axis tilted ", tilt_deg, " deg from the vertical, beyond tilt_max = ", vehicle.tilt_max_deg,
+                   " deg");
       });
     // Body rates with yaw along the velocity tangent (held where slow).
     traj::FlatState fs;

@@ -31,7 +31,7 @@ struct GuardOptions {
   double hard_factor = 2.0;    ///< YAML `hard_factor`: ratio that trips after time_s even if shrinking, [1, 100].
   /// YAML `max_tilt`: the vehicle tilted beyond this (no plan flies it; the MPC rolling over on a
   /// reference it cannot fly) for `tilt_time` trips at once, whatever the errors [deg], (0, 180].
-  double max_tilt_deg = 80.0;
+  double max_tilt_deg = 85.0;
   double tilt_time_s = 0.03;         ///< YAML `tilt_time` [s], (0, 10].
   double resume_position_m = 0.3;    ///< YAML `resume.position`: a fresh plan must start this near [m], (0, 100].
   double resume_velocity_mps = 0.5;  ///< YAML `resume.velocity`: ... and this near in velocity [m/s], (0, 100].

@@ -83,8 +83,9 @@ struct MpcOptions {
   double max_attitude_error_rad = M_PI;
   /// The reference's thrust direction is kept within this angle of the vertical [rad], (0, π/2):
   /// a reference no vehicle can fly (falling faster than g, tilting past it) would otherwise ask
-  /// for an inverted attitude (an infeasible vertical plan made the MPC roll over). 75°.
-  double max_reference_tilt_rad = 75.0 * M_PI / 180.0;
+  /// for an inverted attitude (an infeasible vertical plan made the MPC roll over). 80°: above
+  /// the vehicle's limits.tilt_max (plans stay within it; the tracker refuses a smaller cap).
+  double max_reference_tilt_rad = 80.0 * M_PI / 180.0;
   // --- model
   bool model_thrust_lag = true;  ///< Include Ṫ = (T_c − T)/τ (τ from the vehicle, floored at 1 ms).
   bool model_drag = true;        ///< Include the vehicle's linear drag in the model and feed-forward.

@@ -13,8 +13,8 @@ inline constexpr double kGravity = 9.81;  ///< m/s², acting along −z of the E
 
 struct VehicleConfig {
   // --- body (planning shape): ellipsoid R·diag(r, r, h); sphere of radius r for R3 planning.
-  double radius_m = 0.25;        ///< r, largest half-axis [m], (0.02, 5].
-  double half_height_m = 0.08;   ///< h, half-height [m], (0.01, radius].
+  double radius_m = 0.25;       ///< r, largest half-axis [m], (0.02, 5].
+  double half_height_m = 0.08;  ///< h, half-height [m], (0.01, radius].
   // --- rigid body
   double mass_kg = 1.5;                              ///< (0, 100] kg.
   Eigen::Vector3d inertia_kgm2{0.012, 0.012, 0.02};  ///< Diagonal inertia, FLU body axes [kg·m²].
@@ -28,6 +28,10 @@ struct VehicleConfig {
   double v_max_mps = 6.0;     ///< Speed limit [m/s], (0, 30].
   double a_max_mps2 = 20.0;   ///< Acceleration norm limit [m/s²], (0, 100].
   double j_max_mps3 = 100.0;  ///< Jerk norm limit [m/s³], (0, 2000].
+  /// Largest angle of the thrust axis z_b = (a + g e3)/|a + g e3| from the vertical a plan may ask
+  /// [deg], (0, 90). The thrust limits alone allow ~85° (a steep braking dive at a_max); the
+  /// tracker's divergence guard (tracker.yaml guard.max_tilt) must lie above this.
+  double tilt_max_deg = 75.0;
 
   /// Checks cross-field constraints (h ≤ r, thrust_min < thrust_max, ...).
   Status validate(const std::string& where = "vehicle") const;

@@ -69,6 +69,9 @@ struct OptimProblem {
   double j_max = 100.0;                ///< Jerk-norm limit [m/s³], > 0.
   double thrust_min = 0.5 * kGravity;  ///< Collective thrust per unit mass [m/s²], ≥ 0.
   double thrust_max = 3.0 * kGravity;  ///< [m/s²], > thrust_min.
+  /// Largest angle of the thrust axis a + g e3 from the vertical [rad], (0, π/2); penalised with
+  /// the thrust (cos(tilt_max)·|a + g e3| − (a + g e3)_z ≤ 0, in m/s²).
+  double tilt_max = 75.0 * 3.14159265358979323846 / 180.0;
   double body_rate_max = 8.0;          ///< Bound on ‖ω‖ [rad/s], > 0.
   Eigen::Matrix3Xd initial_waypoints;  ///< Optional, 3 × (M − 1) inner waypoints; empty: overlap centroids.
   Eigen::VectorXd initial_durations;   ///< Optional, M durations [s] > 0; empty: from distances and v_max.

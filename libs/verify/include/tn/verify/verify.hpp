@@ -19,9 +19,10 @@
 //     instant is tested, so between two tested instants the body moves ≤ max_step_m; the residual
 //     sagitta of an unsampled graze is ≤ max_step²/(8R) (≈ 0.04 mm by default), covered by the margin.
 //   * limits (when check_limits): |v| ≤ v_max, |a| ≤ a_max, |j| ≤ j_max, thrust |a + g e3| within
-//     [thrust_min, thrust_max] at every grid instant and at the extrema between them: a sign change
+//     [thrust_min, thrust_max] and its axis within tilt_max of the vertical at every grid instant
+//     (thrust also at the extrema between them: a sign change
 //     of d/dt|f|² between two grid instants is refined by bisection on the exact polynomial (two
-//     extrema closer than one grid step can hide each other; the error is second order in the step).
+//     extrema closer than one grid step can hide each other; the error is second order in the step)).
 //     Every roll/pitch body-rate component (and the yaw rate with check_yaw_rate) ≤ body_rate_max on
 //     the grid. Each limit has a relative tolerance.
 //   * bounds (when a grid is given): the centre p(t) stays inside the grid's box.
@@ -112,6 +113,7 @@ struct VerifyReport {
   /// Maxima over the grid and the refined extrema (those of the checked pieces when stopped early).
   double max_speed = 0.0, max_accel = 0.0, max_jerk = 0.0, min_thrust = 0.0, max_thrust = 0.0;
   double max_body_rate = 0.0;  ///< Largest |ω_i| over the samples [rad/s].
+  double max_tilt_deg = 0.0;   ///< Largest angle of the thrust axis from the vertical [deg].
   /// Smallest D − (r + margin) over the collision queries, D the distance from the centre to the
   /// nearest point [m]; +inf if no point was within reach. Negative means a collision in an R3
   /// piece, but not necessarily in an SE3 piece (its ellipsoid is thinner than the sphere).
