@@ -25,7 +25,8 @@ receding:
   retreat_after: 8       # failed attempts in a row at rest before the next goal backs off (0 = never)
   retreat: 1.0           # [m] how far back (away from the waypoint, in known free space)
   approach: 1.5          # [m] after an SE(3) failure, next stop this far before the narrow place, straight back along the way through it (0 = off)
-  hold_through_gaps: true # no distance/age replans while the committed plan still has SE(3) pieces ahead
+  hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
+  hold_past_gap: 0.6     # [m] ... until this far past its tightest SE(3) instant (0: the last SE(3) piece's end)
   off_plan: 0.5          # [m] vehicle this far from its committed plan (failsafe brake, guard stop): replan from it
   off_plan_velocity: 0.0 # [m/s] ... or this far from the plan's velocity (0 = off: a join after a restart is 1 m/s off by design)
   standoff: 1.0          # [m] a local goal pulled back (obstacle or unknown ahead) is pulled back this much more:

@@ -105,12 +105,22 @@ def main():
     top = c[np.abs(c[:, 2] - zp) < 0.15]
     side = c[np.abs(c[:, 1] - yp) < 0.15]
 
-    fig, axes = plt.subplots(2, 1, figsize=(12, 7.5), sharex=True)
+    by_plan = {}
+    for r in plans:
+        by_plan.setdefault(r["plan_id"], []).append((float(r["x"]), float(r["y"]), float(r["z"])))
+    # y and z ranges: the flown path and every plan, 0.5 m around; the panels' heights in proportion
+    # so that both keep an equal aspect at the same x scale.
+    span = {}
+    for j in (2, 3):
+        ys = [T[:, j]] + [np.array(pts)[:, j - 1] for pts in by_plan.values()]
+        span[j] = (min(float(np.nanmin(y)) for y in ys) - 0.5, max(float(np.nanmax(y)) for y in ys) + 0.5)
+    xr = (x1 - x0) - 1.0
+    scale = 10.5 / max(xr, 1.0)  # inches per metre
+    heights = [max(span[j][1] - span[j][0], 0.5) * scale for j in (2, 3)]
+    fig_h = min(max(sum(heights) + 1.6, 4.0), 14.0)
+    fig, axes = plt.subplots(2, 1, figsize=(12, fig_h), sharex=True, gridspec_kw={"height_ratios": heights})
     for ax, (i, j), obst, lab in ((axes[0], (1, 2), top[:, [0, 1]], "y [m]"), (axes[1], (1, 3), side[:, [0, 2]], "z [m]")):
         ax.scatter(obst[:, 0], obst[:, 1], s=0.3, c="0.35", label="obstacles (slab around the path)")
-        by_plan = {}
-        for r in plans:
-            by_plan.setdefault(r["plan_id"], []).append((float(r["x"]), float(r["y"]), float(r["z"])))
         for k, (pid, pts) in enumerate(by_plan.items()):
             p = np.array(pts)
             ax.plot(p[:, 0], p[:, j - 1 if j == 2 else 2], color="tab:orange", lw=0.5, alpha=0.35,
@@ -120,7 +130,8 @@ def main():
         ax.plot(T[:, i], T[:, j], color="tab:red", lw=1.0, label="flown (ground truth)")
         ax.plot(T[gap, i], T[gap, j], ".", color="tab:green", ms=1.5, label="in a gap zone")
         ax.set_ylabel(lab)
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_ylim(*span[j])
+        ax.set_xlim(x0 + 0.5, x1 - 0.5)
         ax.grid(alpha=0.3)
     axes[0].set_title(a.title or "top view")
     axes[1].set_title("side view")

@@ -102,6 +102,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("retreat", retreat_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("approach", approach_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
+  TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("off_plan", off_plan_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("off_plan_velocity", off_plan_velocity_mps, Range::Closed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
@@ -1056,12 +1057,51 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
 
 void RecedingPlanner::update_se3_end() {
   committed_se3_end_ns_ = 0;
-  double t_end = 0, t = 0;
-  for (const traj::Piece& pc : committed_.pieces()) {
-    t += pc.duration;
-    if (pc.kind == traj::PieceKind::kSE3) t_end = t;
+  // The hold lasts until the vehicle is past the last narrow place: the tightest instant of each
+  // run of SE(3) pieces (nearest obstacle point closest), then hold_past_gap_m farther along the
+  // plan. An SE(3) block often runs on to the plan's end (a local goal just behind the wall):
+  // holding until then lets the vehicle come to rest there instead of replanning on from behind
+  // the gap. hold_past_gap_m = 0: until the last SE(3) piece ends.
+  const double kPast = opt_.hold_past_gap_m;
+  constexpr double kDt = 0.02;  // [s] sampling
+  double t0 = 0, t_hold = 0;
+  double tight_d = 1e300, tight_t = -1;
+  bool in_run = false;
+  const auto& pcs = committed_.pieces();
+  auto close_run = [&](double t_run_end) {
+    if (tight_t < 0) {
+      t_hold = t_run_end;
+      return;
+    }
+    const Eigen::Vector3d at = committed_.position(tight_t);
+    double t = tight_t;
+    while (t < committed_.duration() && (committed_.position(t) - at).norm() < kPast) t += kDt;
+    t_hold = std::min(std::max(t, tight_t), committed_.duration());
+  };
+  for (std::size_t k = 0; k < pcs.size(); ++k) {
+    const traj::Piece& pc = pcs[k];
+    if (pc.kind == traj::PieceKind::kSE3) {
+      if (!in_run) {
+        in_run = true;
+        tight_d = 1e300;
+        tight_t = -1;
+      }
+      for (double tau = 0; maps_ && kPast > 0 && tau <= pc.duration + 1e-9; tau += kDt) {
+        std::uint32_t idx = 0;
+        double d = 0;
+        if (maps_->points.nearest(committed_.position(t0 + tau), 1.0, idx, d) && d < tight_d) {
+          tight_d = d;
+          tight_t = t0 + tau;
+        }
+      }
+    } else if (in_run) {
+      in_run = false;
+      close_run(t0);
+    }
+    t0 += pc.duration;
   }
-  if (t_end > 0) committed_se3_end_ns_ = committed_start_ns_ + s_to_ns(t_end);
+  if (in_run) close_run(t0);
+  if (t_hold > 0) committed_se3_end_ns_ = committed_start_ns_ + s_to_ns(t_hold);
 }
 
 void RecedingPlanner::commit(RecedingOutcome& out, TimeNs now) {

@@ -110,9 +110,13 @@ struct RecedingOptions {
   /// up with the gap, with a straight run-up, instead of from wherever the vehicle stopped (often
   /// off to the side or below the gap, where SE(3) from rest rarely converges). [m], [0, 10]; 0 = off.
   double approach_m = 0.0;
-  /// While the committed plan still has SE(3) pieces (a narrow place) ahead, no distance / age
-  /// replans (unsafe, waypoint and mission replans still happen). Off by default.
+  /// While the committed plan still has a narrow place ahead, no distance / age replans (unsafe,
+  /// waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
+  /// Where that hold ends: this far along the plan past the tightest instant of its last run of
+  /// SE(3) pieces (the gap; nearest obstacle point closest) [m], [0, 10]; 0: at the end of the
+  /// last SE(3) piece (which often is the plan's end: the vehicle then stops behind the gap).
+  double hold_past_gap_m = 0.0;
   /// The vehicle is off its committed plan when its odometry is farther than off_plan_m (or faster
   /// or slower by off_plan_velocity_mps) from the plan's state at the odometry's stamp — the
   /// driver's failsafe braked it while the tracker was down, or the tracker's guard stopped it: the
@@ -154,9 +158,8 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, approach [m], hold_through_gaps, off_plan [m], off_plan_velocity [m/s],
-  /// stop_speed [m/s], frontier_points,
-  /// verify_cell_margin.
+  /// retreat [m], retreat_after, approach [m], hold_through_gaps, hold_past_gap [m], off_plan [m], off_plan_velocity
+  /// [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -305,7 +308,7 @@ class RecedingPlanner {
   Eigen::Vector3d planning_start_v_ = Eigen::Vector3d::Zero();  // velocity of the attempt's start state
   traj::Trajectory committed_;
   TimeNs committed_start_ns_ = 0;
-  TimeNs committed_se3_end_ns_ = 0;  // tn time the committed plan's last SE(3) piece ends (0: none)
+  TimeNs committed_se3_end_ns_ = 0;  // tn time the committed plan is past its last narrow place (0: none)
   std::uint64_t committed_id_ = 0;
   Eigen::Vector3d committed_goal_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_plan_from_ = Eigen::Vector3d::Zero();  // vehicle position when the last plan started
