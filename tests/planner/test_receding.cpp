@@ -526,6 +526,63 @@ TEST(Receding, StuckBeforeAClosedWallItExploresAndKeepsToTheViewpoint) {
   EXPECT_EQ(p.off_plan_starts(), 1u);
 }
 
+TEST(Receding, AnUnsafePlanWhoseReplanFailsIsReplacedByAVerifiedStop) {
+  World open;         // the wall at x = 5 has its opening ...
+  World closed(0.0);  // ... which a later map shows closed
+  RecedingOptions o = options();
+  o.safe_stop = true;
+  auto a = RecedingPlanner::create(open.vehicle, open.planner, o);
+  ASSERT_TRUE(a.ok());
+  ASSERT_TRUE((*a)->set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+  TimeNs now = tn::s_to_ns(1.0);
+  ASSERT_TRUE((*a)->set_map(open.map.snapshot(), now).ok());
+  (*a)->set_vehicle_state(at_rest(Vector3d(1, 0, 1.5)), now);
+  const RecedingOutcome first = (*a)->step(now);
+  ASSERT_TRUE(first.ok) << first.reason;
+  ASSERT_GT(first.traj.position(first.traj.duration()).x(), 5.5) << "the first plan goes through the opening";
+  // A planner whose every plan fails (a deadline no plan meets) flies that plan when the closed
+  // wall appears: the plan is unsafe, the replan fails, and a verified stop replaces it.
+  tn::planner::PlannerOptions failing = open.planner;
+  failing.timeout_s = 1e-6;
+  for (const bool stop : {true, false}) {
+    RecedingOptions ob = o;
+    ob.safe_stop = stop;
+    auto b = RecedingPlanner::create(open.vehicle, failing, ob);
+    ASSERT_TRUE(b.ok());
+    RecedingPlanner& p = **b;
+    ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+    p.set_committed(first.traj, first.start_time_ns, first.plan_id);
+    const TimeNs t = first.start_time_ns + tn::s_to_ns(0.5);
+    const tn::traj::State on = *p.committed_state(t);
+    ASSERT_GT(on.v.norm(), 0.5) << "in motion";
+    p.set_vehicle_state(on, t);
+    ASSERT_TRUE(p.set_map(closed.map.snapshot(), t).ok());
+    ASSERT_TRUE(p.committed_unsafe());
+    ASSERT_NE(p.due(t), ReplanTrigger::kNone);  // the new mission first, the unsafe plan too
+    const RecedingOutcome out = p.step(t);
+    EXPECT_TRUE(out.attempted);
+    if (!stop) {
+      EXPECT_FALSE(out.ok);
+      EXPECT_TRUE(p.committed_unsafe()) << "without safe_stop the unsafe plan stays committed";
+      continue;
+    }
+    ASSERT_TRUE(out.ok) << out.reason << " (committed state p " << on.p.transpose() << ", v " << on.v.transpose()
+                        << ")";
+    EXPECT_EQ(out.recovery, "stop");
+    EXPECT_FALSE(p.committed_unsafe());
+    EXPECT_EQ(p.committed_plan_id(), out.plan_id);
+    // It starts on the flown plan, where the tracker is then, and ends at rest before the wall.
+    EXPECT_LT((out.traj.state(0).p - first.traj.state(tn::ns_to_s(out.start_time_ns - first.start_time_ns)).p).norm(),
+              1e-6);
+    const tn::traj::State end = out.traj.state(out.traj.duration());
+    EXPECT_LT(end.v.norm(), 1e-6);
+    EXPECT_LT(end.p.x(), 5.0 - open.vehicle.radius_m);
+    expect_ends_at_rest_in_known_free(out.traj, closed.map.snapshot(), open.vehicle.radius_m);
+    // The attempts go on (the failure stands): a retry after retry_period.
+    EXPECT_EQ(p.due(t + tn::s_to_ns(o.retry_period_s + 0.01)), ReplanTrigger::kRetry);
+  }
+}
+
 TEST(Receding, AFailedPlanKeepsTheCommittedOneAndRetriesLater) {
   World w;
   RecedingOptions o = options();

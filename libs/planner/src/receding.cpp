@@ -10,6 +10,7 @@
 #include "goal_search.hpp"
 #include "tn/core/log.hpp"
 #include "tn/map/pcd.hpp"
+#include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/path_metrics.hpp"
 #include "tn/verify/verify.hpp"
 
@@ -103,6 +104,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("approach", approach_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("safe_stop", safe_stop));
   TN_RETURN_IF_ERROR(n.get("off_plan", off_plan_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("off_plan_velocity", off_plan_velocity_mps, Range::Closed(0, 10), "m/s"));
   TN_RETURN_IF_ERROR(n.get("stop_speed", stop_speed_mps, Range::OpenClosed(0, 10), "m/s"));
@@ -788,6 +790,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     last_failure_ns_ = now;
     if (shrink) reach_scale_ = std::max(opt_.min_reach_fraction, reach_scale_ * opt_.failure_shrink);
     state_ = RecedingState::kFailed;
+    if (unsafe_ && opt_.safe_stop && !out.late) try_safe_stop(out, now);
     out.wall_time_s = sw.elapsed_s();
     return out;
   };
@@ -1053,6 +1056,59 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   }
   out.wall_time_s = sw.elapsed_s();
   return out;
+}
+
+bool RecedingPlanner::try_safe_stop(RecedingOutcome& out, TimeNs now) {
+  if (committed_.empty() || !maps_) return false;
+  // From where the tracker will be when the stop takes over: the committed state a latency after
+  // now (the failed attempt took time), or the vehicle's own state when it is off that plan.
+  const TimeNs t_now = clock_ != nullptr ? std::max(now, clock_->now()) : now;
+  const TimeNs t0 = t_now + s_to_ns(opt_.planning_latency_s);
+  traj::State s;
+  if (off_plan()) {
+    s.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(t0 - vehicle_stamp_));
+    s.v = vehicle_state_.v;
+  } else {
+    s = *committed_state(t0);
+  }
+  // The gentlest brake that passes: durations from a deceleration of 1/4, 1/2, 3/4 of a_max (and
+  // 1.4 times longer), rest points where a smooth brake from that speed ends (0.3-0.5·v·T on).
+  verify::VerifyReport rep;
+  for (const double level : {0.25, 0.5, 0.75})
+    for (const double k : {1.4, 1.0})
+      for (const double f : {0.5, 0.4, 0.3})
+        for (const traj::PieceKind kind : {traj::PieceKind::kR3, traj::PieceKind::kSE3}) {
+          const double T = k * std::max(0.5, 2.0 * s.v.norm() / (level * plan_vehicle_.a_max_mps2));
+          traj::State e;
+          e.p = s.p + f * T * s.v;
+          traj::Piece pc = traj::min_snap_fixed_time(s, e, T);
+          pc.kind = kind;
+          traj::Trajectory stop({pc});
+          rep = verify::verify(stop, maps_->points, plan_vehicle_, planner_opt_.verify);
+          if (!rep.ok) continue;
+          log::warn("receding: plan ", out.plan_id, " failed with the committed plan unsafe: a verified stop at (",
+                    e.p.transpose(), ") in ", T, " s replaces it");
+          const int streak = fail_streak_;
+          const double scale = reach_scale_;
+          out.start = s;
+          out.start_time_ns = t0;
+          out.goal = e;
+          out.result = PlanResult{};
+          out.result.ok = true;
+          out.result.traj = stop;
+          out.recovery = "stop";
+          ++recoveries_;
+          commit(out, now);
+          --successes_;  // not a plan of the mission: the failure stands
+          fail_streak_ = streak;
+          reach_scale_ = scale;
+          failed_ = true;
+          last_failure_ns_ = now;
+          view_.reset();
+          return true;
+        }
+  log::warn("receding: no verified stop from the unsafe committed plan (last try: ", rep.summary(), ")");
+  return false;
 }
 
 void RecedingPlanner::update_se3_end() {

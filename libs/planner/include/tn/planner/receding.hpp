@@ -113,6 +113,11 @@ struct RecedingOptions {
   /// While the committed plan still has a narrow place ahead, no distance / age replans (unsafe,
   /// waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
+  /// The committed plan turned unsafe in a new map and the replan failed: publish instead a verified
+  /// stop (a braking piece from the committed state to rest, checked by the verifier against the
+  /// new map, limits included), so the tracker does not fly on into what the map now shows. The
+  /// attempts go on from the stop as after any failure. Off by default.
+  bool safe_stop = false;
   /// Where that hold ends: this far along the plan past the tightest instant of its last run of
   /// SE(3) pieces (the gap; nearest obstacle point closest) [m], [0, 10]; 0: at the end of the
   /// last SE(3) piece (which often is the plan's end: the vehicle then stops behind the gap).
@@ -158,8 +163,8 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, approach [m], hold_through_gaps, hold_past_gap [m], off_plan [m], off_plan_velocity
-  /// [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// retreat [m], retreat_after, approach [m], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m],
+  /// off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -188,7 +193,8 @@ struct RecedingOutcome {
   PlanResult result;          ///< The planner's report (stage times, segment decisions).
   double wall_time_s = 0.0;   ///< Wall time of this step (goal search + plan) [s].
   /// The recovery this attempt belongs to ("" none): "approach" (to a standoff on a gap's axis
-  /// after its SE(3) sub-problem failed), "back_off" (retreat after failures at rest).
+  /// after its SE(3) sub-problem failed), "back_off" (retreat after failures at rest), "stop" (a
+  /// verified stop replacing an unsafe committed plan, see RecedingOptions::safe_stop), ...
   std::string recovery;
   bool late = false;  ///< Planned fine but finished after its start time: not committed.
 };
@@ -281,6 +287,9 @@ class RecedingPlanner {
   void check_committed(TimeNs now);
   void update_waypoint();
   void commit(RecedingOutcome& out, TimeNs now);
+  // The safe_stop fallback: true (and `out` a committed success, recovery "stop") if a verified
+  // stop replaced the unsafe committed plan.
+  bool try_safe_stop(RecedingOutcome& out, TimeNs now);
   bool committed_finished(TimeNs now) const;
   void update_se3_end();  // committed_se3_end_ns_ from committed_
 
