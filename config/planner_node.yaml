@@ -26,7 +26,7 @@ receding:
   retreat: 1.0           # [m] how far back (away from the waypoint, in known free space)
   approach: 1.5          # [m] after an SE(3) failure, next stop this far before the narrow place, straight back along the way through it (0 = off)
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
-  hold_past_gap: 0.6     # [m] ... until this far past its tightest SE(3) instant (0: the last SE(3) piece's end)
+  hold_past_gap: 0.6     # [m] ... until this far past its last SE(3) instant where the body sphere does not fit (0: the last SE(3) piece's end)
   safe_stop: true        # committed plan unsafe in a new map and the replan failed: publish a verified stop instead
   off_plan: 0.5          # [m] vehicle this far from its committed plan (failsafe brake, guard stop): replan from it
   off_plan_velocity: 0.0 # [m/s] ... or this far from the plan's velocity (0 = off: a join after a restart is 1 m/s off by design)

@@ -1113,43 +1113,37 @@ bool RecedingPlanner::try_safe_stop(RecedingOutcome& out, TimeNs now) {
 
 void RecedingPlanner::update_se3_end() {
   committed_se3_end_ns_ = 0;
-  // The hold lasts until the vehicle is past the last narrow place: the tightest instant of each
-  // run of SE(3) pieces (nearest obstacle point closest), then hold_past_gap_m farther along the
-  // plan. An SE(3) block often runs on to the plan's end (a local goal just behind the wall):
-  // holding until then lets the vehicle come to rest there instead of replanning on from behind
-  // the gap. hold_past_gap_m = 0: until the last SE(3) piece ends.
-  const double kPast = opt_.hold_past_gap_m;
-  constexpr double kDt = 0.02;  // [s] sampling
-  double t0 = 0, t_hold = 0;
-  double tight_d = 1e300, tight_t = -1;
+  // The hold lasts until the vehicle is past the last narrow place: the last instant of each run of
+  // SE(3) pieces where the body sphere (r + the verifier's margin) would not fit, then
+  // hold_past_gap_m farther along the plan. An SE(3) block often runs on to the plan's end (a local
+  // goal just behind the wall): holding until then lets the vehicle come to rest there instead of
+  // replanning on from behind the gap. (Not the tightest instant: a tilted approach can pass closer
+  // to the wall's face before the gap than through it, and a replan before the gap winds up.)
+  // hold_past_gap_m = 0, or no such instant: until the run's last SE(3) piece ends.
+  const double past = opt_.hold_past_gap_m;
+  constexpr double kDt = 0.01;  // [s] sampling
+  const double sphere = plan_vehicle_.radius_m + planner_opt_.verify.safety_margin_m;
+  double t0 = 0, t_hold = 0, narrow_t = -1;
   bool in_run = false;
   const auto& pcs = committed_.pieces();
   auto close_run = [&](double t_run_end) {
-    if (tight_t < 0) {
+    if (narrow_t < 0) {
       t_hold = t_run_end;
       return;
     }
-    const Eigen::Vector3d at = committed_.position(tight_t);
-    double t = tight_t;
-    while (t < committed_.duration() && (committed_.position(t) - at).norm() < kPast) t += kDt;
-    t_hold = std::min(std::max(t, tight_t), committed_.duration());
+    const Eigen::Vector3d at = committed_.position(narrow_t);
+    double t = narrow_t;
+    while (t < committed_.duration() && (committed_.position(t) - at).norm() < past) t += kDt;
+    t_hold = std::min(t, committed_.duration());
   };
-  for (std::size_t k = 0; k < pcs.size(); ++k) {
-    const traj::Piece& pc = pcs[k];
+  for (const traj::Piece& pc : pcs) {
     if (pc.kind == traj::PieceKind::kSE3) {
       if (!in_run) {
         in_run = true;
-        tight_d = 1e300;
-        tight_t = -1;
+        narrow_t = -1;
       }
-      for (double tau = 0; maps_ && kPast > 0 && tau <= pc.duration + 1e-9; tau += kDt) {
-        std::uint32_t idx = 0;
-        double d = 0;
-        if (maps_->points.nearest(committed_.position(t0 + tau), 1.0, idx, d) && d < tight_d) {
-          tight_d = d;
-          tight_t = t0 + tau;
-        }
-      }
+      for (double tau = 0; maps_ && past > 0 && tau <= pc.duration + 1e-9; tau += kDt)
+        if (maps_->points.any_within(committed_.position(t0 + tau), sphere)) narrow_t = t0 + tau;
     } else if (in_run) {
       in_run = false;
       close_run(t0);

@@ -118,9 +118,10 @@ struct RecedingOptions {
   /// new map, limits included), so the tracker does not fly on into what the map now shows. The
   /// attempts go on from the stop as after any failure. Off by default.
   bool safe_stop = false;
-  /// Where that hold ends: this far along the plan past the tightest instant of its last run of
-  /// SE(3) pieces (the gap; nearest obstacle point closest) [m], [0, 10]; 0: at the end of the
-  /// last SE(3) piece (which often is the plan's end: the vehicle then stops behind the gap).
+  /// Where that hold ends: this far along the plan past the last instant of its last run of SE(3)
+  /// pieces where the body sphere (r + verifier margin) would not fit (the gap) [m], [0, 10]; 0: at
+  /// the end of the last SE(3) piece (which often is the plan's end: the vehicle then stops behind
+  /// the gap).
   double hold_past_gap_m = 0.0;
   /// The vehicle is off its committed plan when its odometry is farther than off_plan_m (or faster
   /// or slower by off_plan_velocity_mps) from the plan's state at the odometry's stamp — the
