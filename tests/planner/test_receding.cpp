@@ -34,8 +34,8 @@ struct Box {
 };
 
 /// Corridor x ∈ [-2, 14], y ∈ [-1.5, 1.5], z ∈ [0, 3] (walls 0.1 m thick), crossed at x = 5 by a
-/// wall with a square opening of side `opening` centred at (y, z) = (0, 1.5).
-std::vector<Box> corridor(double opening) {
+/// wall with a square opening of side `opening` centred at (y, z) = (yc, 1.5).
+std::vector<Box> corridor(double opening, double yc = 0.0) {
   const double t = 0.1, o = opening / 2;
   std::vector<Box> b = {
       {{-2.1, -1.6, -0.1}, {14.1, 1.6, 0.0}},  // floor
@@ -46,10 +46,10 @@ std::vector<Box> corridor(double opening) {
       {{14.0, -1.5, 0.0}, {14.1, 1.5, 3.0}},   // front
   };
   const double x0 = 5.0, x1 = 5.0 + t;
-  b.push_back({{x0, -1.5, 0.0}, {x1, -o, 3.0}});   // wall right of the opening
-  b.push_back({{x0, o, 0.0}, {x1, 1.5, 3.0}});     // left of it
-  b.push_back({{x0, -o, 0.0}, {x1, o, 1.5 - o}});  // below
-  b.push_back({{x0, -o, 1.5 + o}, {x1, o, 3.0}});  // above
+  b.push_back({{x0, -1.5, 0.0}, {x1, yc - o, 3.0}});        // wall right of the opening
+  b.push_back({{x0, yc + o, 0.0}, {x1, 1.5, 3.0}});         // left of it
+  b.push_back({{x0, yc - o, 0.0}, {x1, yc + o, 1.5 - o}});  // below
+  b.push_back({{x0, yc - o, 1.5 + o}, {x1, yc + o, 3.0}});  // above
   return b;
 }
 
@@ -103,7 +103,7 @@ struct World {
     return o;
   }());
 
-  explicit World(double opening = 1.4) : boxes(corridor(opening)) {
+  explicit World(double opening = 1.4, double yc = 0.0) : boxes(corridor(opening, yc)) {
     auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
     EXPECT_TRUE(v.ok()) << v.status().message();
     if (v) vehicle = *v;
@@ -463,6 +463,70 @@ TEST(Receding, ApproachPointLiesStraightBeforeTheNarrowPlace) {
   ASSERT_TRUE(off.ok());
   ASSERT_TRUE((*off)->set_map(w.map.snapshot(), 0).ok());
   EXPECT_FALSE((*off)->approach_point(path).has_value());
+}
+
+// Close before a wall whose gap (too narrow for the sphere) lies far aside of the straight way: no
+// admissible goal makes progress (the space behind the gap is a thin cone seen at a slant), but the
+// known free space leads past the wall through the gap — the local goal is the standoff on that
+// gap's axis, at its height, not a point before the wall on the straight way.
+TEST(Receding, AWallWhoseGapLiesFarAsideLeadsToTheStandoffOnThatGapsAxis) {
+  World w(0.4, 1.0);  // the opening at (y, z) = (1, 1.5)
+  const Vector3d stuck(4.3, -1.0, 1.5);
+  w.observe_from(stuck, 2);
+  RecedingOptions o = options();
+  o.approach_m = 1.5;
+  o.standoff_m = 1.0;
+  o.gap_beyond_wall = true;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
+  ASSERT_TRUE(p.admissible_goal(stuck));
+  const auto g = p.local_goal(stuck, 15.0);
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  EXPECT_TRUE(p.admissible_goal(*g));
+  EXPECT_NEAR(g->y(), 1.0, 0.15) << "on the gap's axis: " << g->transpose();
+  EXPECT_NEAR(g->z(), 1.5, 0.15) << g->transpose();
+  EXPECT_GT(5.0 - g->x(), 0.9) << "a standoff before the wall: " << g->transpose();
+  EXPECT_LT(5.0 - g->x(), 2.6) << g->transpose();
+  // Without it: whatever goal there is does not line up with the gap.
+  o.gap_beyond_wall = false;
+  auto off = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(off.ok());
+  ASSERT_TRUE((*off)->set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+  ASSERT_TRUE((*off)->set_map(w.map.snapshot(), 0).ok());
+  const auto g0 = (*off)->local_goal(stuck, 15.0);
+  if (g0.ok()) {
+    EXPECT_GT(std::abs(g0->y() - 1.0), 0.3) << g0->transpose();
+  }
+}
+
+// At rest with the wall's mapped surface 2 cm inside the verifier's body (a stop that ended beside a
+// gap's edge mapped only afterwards): the plan starts a few centimetres away from the wall, clear,
+// instead of failing at t = 0 for ever.
+TEST(Receding, ABodyAtRestTouchingMapPointsStartsItsPlanJustClearOfThem) {
+  World w;
+  RecedingOptions o = options();
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(2, 0.8, 1.5))).ok());
+  const double reach = w.vehicle.radius_m + w.planner.verify.safety_margin_m;
+  const Vector3d at(5.0 - reach + 0.02, 1.0, 1.5);  // 2 cm inside the margin of the wall's face x = 5
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
+  Eigen::Vector3d away;
+  ASSERT_TRUE(p.body_touches(at, &away));
+  EXPECT_LT(away.x(), -0.9) << "away from the wall: " << away.transpose();
+  p.set_vehicle_state(at_rest(at), 0);
+  const RecedingOutcome out = p.step(0);
+  ASSERT_TRUE(out.ok) << out.reason << " / " << out.result.reason;
+  EXPECT_EQ(p.start_nudges(), 1u);
+  const double moved = (out.start.p - at).norm();
+  EXPECT_GT(moved, 0.0);
+  EXPECT_LE(moved, 0.15 + 1e-9);
+  EXPECT_FALSE(p.body_touches(out.start.p, nullptr));
+  EXPECT_LT(out.start.p.x(), at.x());
 }
 
 // At rest before a wall with no way through it (the goal behind it): after a failure with no

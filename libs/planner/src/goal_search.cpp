@@ -19,6 +19,7 @@ std::optional<FloodGoal> FloodGoalSearch::find(const map::DualMap& maps, const E
     generation_ = 0;
   }
   best_any_ = 0xffffffffu;
+  first_beyond_ = 0xffffffffu;
   best_any_progress_ = -1e300;
   if (++generation_ == 0) {
     std::fill(stamp_.begin(), stamp_.end(), 0);
@@ -58,6 +59,8 @@ std::optional<FloodGoal> FloodGoalSearch::find(const map::DualMap& maps, const E
       best_any_progress_ = progress;
       best_any_ = l;
     }
+    if (o.beyond_m >= 0 && first_beyond_ == 0xffffffffu && (c - o.beyond_origin).dot(o.beyond_normal) > o.beyond_m)
+      first_beyond_ = l;
     // Candidates on every second cell per axis: the admissibility tests cover 8x the volume.
     if (progress >= o.min_progress_m && ((x | y | z) & 1) == 0) {
       const Eigen::Vector3d rel = c - from;
@@ -99,13 +102,12 @@ std::optional<FloodGoal> FloodGoalSearch::find(const map::DualMap& maps, const E
   return std::nullopt;
 }
 
-FloodFrontier FloodGoalSearch::farthest(const map::DualMap& maps) const {
+FloodFrontier FloodGoalSearch::path_to(const map::DualMap& maps, std::uint32_t cell) const {
   FloodFrontier f;
-  if (best_any_ == 0xffffffffu) return f;
+  if (cell == 0xffffffffu) return f;
   const map::VoxelGrid& g = maps.hrm;
-  f.p = g.to_center(g.unlinear(best_any_));
-  f.progress_m = best_any_progress_;
-  std::uint32_t l = best_any_;
+  f.p = g.to_center(g.unlinear(cell));
+  std::uint32_t l = cell;
   for (std::size_t guard = 0; guard < queue_.size() + 1; ++guard) {
     f.path.push_back(g.to_center(g.unlinear(l)));
     if (parent_[l] == l) break;
@@ -114,5 +116,13 @@ FloodFrontier FloodGoalSearch::farthest(const map::DualMap& maps) const {
   std::reverse(f.path.begin(), f.path.end());
   return f;
 }
+
+FloodFrontier FloodGoalSearch::farthest(const map::DualMap& maps) const {
+  FloodFrontier f = path_to(maps, best_any_);
+  if (!f.path.empty()) f.progress_m = best_any_progress_;
+  return f;
+}
+
+FloodFrontier FloodGoalSearch::beyond(const map::DualMap& maps) const { return path_to(maps, first_beyond_); }
 
 }  // namespace tn::planner::internal

@@ -27,6 +27,13 @@ struct FloodGoalOptions {
   /// free space seen from earlier positions) is taken only when nothing else makes comparable progress.
   double retreat_weight = 3.0;
   double retreat_free_m = 0.3;  ///< Backward travel on the way that costs nothing [m].
+  /// The first reached cell (breadth-first: the shortest way there) farther than beyond_m past the
+  /// plane through beyond_origin with unit normal beyond_normal is kept for beyond(): past the wall
+  /// that blocks the straight way, it shows the nearest way through it, however far aside [m];
+  /// < 0 = off.
+  double beyond_m = -1.0;
+  Eigen::Vector3d beyond_origin = Eigen::Vector3d::Zero();
+  Eigen::Vector3d beyond_normal = Eigen::Vector3d::UnitX();
 };
 
 struct FloodGoal {
@@ -54,6 +61,9 @@ class FloodGoalSearch {
                                 const std::function<bool(const Eigen::Vector3d&)>& admissible);
   /// After find(): the farthest-progress reached cell and the way to it.
   FloodFrontier farthest(const map::DualMap& maps) const;
+  /// After find() with beyond_m ≥ 0: the first reached cell past beyond_m and the way to it (empty
+  /// path: none reached).
+  FloodFrontier beyond(const map::DualMap& maps) const;
 
  private:
   std::vector<std::uint32_t> stamp_;
@@ -61,7 +71,9 @@ class FloodGoalSearch {
   std::vector<std::uint32_t> queue_;
   std::vector<std::uint32_t> parent_;  // per cell, valid where stamp_ == generation_
   std::vector<float> retreat_;  // per cell: how much farther from the waypoint than the start its flood way went [m]
+  FloodFrontier path_to(const map::DualMap& maps, std::uint32_t cell) const;
   std::uint32_t best_any_ = 0xffffffffu;
+  std::uint32_t first_beyond_ = 0xffffffffu;
   double best_any_progress_ = -1e300;
   struct Scored {
     float score;

@@ -102,6 +102,8 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("retreat_after", retreat_after, Range::Closed(0, 1000), ""));
   TN_RETURN_IF_ERROR(n.get("retreat", retreat_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("approach", approach_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("early_line_up", early_line_up));
+  TN_RETURN_IF_ERROR(n.get("gap_beyond_wall", gap_beyond_wall));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("safe_stop", safe_stop));
@@ -596,6 +598,7 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
   const Eigen::Vector3d d = wp - from;
   const double dist = d.norm();
   goal_retreat_m_ = 0.0;
+  beyond_gap_.reset();
   if (dist <= reach_m && admissible_goal(wp)) return wp;
   if (dist < 1e-9) return Error(ErrorCode::kFailed, "waypoint ", waypoint_, " is not in known free space");
   if (opt_.goal_flood) {
@@ -604,6 +607,36 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
     fo.max_cells = static_cast<std::size_t>(opt_.flood_max_cells);
     fo.offset_weight = opt_.goal_offset_weight;
     fo.min_progress_m = opt_.min_goal_distance_m;
+    // What blocks the straight way within 4 m (a wall: the plane fitted to the obstacle points
+    // around where the straight way meets it): the flood notes the nearest way past it.
+    bool wall = false;
+    if (opt_.gap_beyond_wall)
+      for (double t = 0.1; t <= std::min(4.0, dist) && !wall; t += 0.05) {
+        const Eigen::Vector3d q = from + t * (d / dist);
+        std::uint32_t hit = 0;
+        double hd = 0;
+        if (!maps_->points.nearest(q, 0.06, hit, hd)) continue;
+        const Eigen::Vector3d s0 = maps_->points.points()[hit];
+        std::vector<std::uint32_t> idx;
+        maps_->points.radius_query(s0, 0.6, idx);
+        if (idx.size() < 12) break;
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::uint32_t i : idx) mean += maps_->points.points()[i];
+        mean /= static_cast<double>(idx.size());
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (std::uint32_t i : idx) {
+          const Eigen::Vector3d e = maps_->points.points()[i] - mean;
+          cov += e * e.transpose();
+        }
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+        if (!(es.eigenvalues()(0) < 0.35 * es.eigenvalues()(1))) break;  // not a wall
+        Eigen::Vector3d n = es.eigenvectors().col(0);
+        if (n.dot(d) < 0) n = -n;
+        fo.beyond_origin = s0;
+        fo.beyond_normal = n;
+        fo.beyond_m = 0.3;
+        wall = true;
+      }
     // A goal before where the vehicle can stop (along its velocity) makes the plan overshoot and come
     // back: such goals are taken only when nothing lies beyond the stopping point.
     const Eigen::Vector3d v = committed_.empty() ? Eigen::Vector3d::Zero() : planning_start_v_;
@@ -631,6 +664,26 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
             goal_retreat_m_ = std::max(goal_retreat_m_, std::min((wp - q).norm() - dist, 1.0));
           return g->standoff;
         }
+      }
+    }
+    // No admissible goal makes progress, and the wall ahead is passable somewhere (the flood got
+    // past it through a gap, however far aside and however little of the space behind is known):
+    // line up on the nearest such gap's axis, standoff before it.
+    if ((!fg || fg->progress_m < 1.0) && wall) {
+      const internal::FloodFrontier past = flood_->beyond(*maps_);
+      // Where that way crosses the wall's face: a point in the opening.
+      for (const Eigen::Vector3d& q : past.path) {
+        if ((q - fo.beyond_origin).dot(fo.beyond_normal) < 0.0) continue;
+        if (auto g = gap_axis_at(Eigen::Vector3d(q + 0.04 * fo.beyond_normal), fo.beyond_normal);
+            g && (g->standoff - from).norm() >= opt_.min_goal_distance_m && (wp - g->center).norm() < dist + 3.0) {
+          bool given_up = false;
+          for (const Eigen::Vector3d& c : given_up_gaps_) given_up = given_up || (c - g->center).norm() < 0.5;
+          if (given_up) break;
+          goal_retreat_m_ = std::max(0.0, (wp - g->standoff).norm() - dist);
+          beyond_gap_ = *g;
+          return g->standoff;
+        }
+        break;
       }
     }
     if (fg) {
@@ -774,6 +827,20 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   } else {
     out.start = *committed_state(out.start_time_ns);
   }
+  // At rest with the map's points reaching into the level body (a gap's edge mapped only after a
+  // stop ended beside it; the vehicle is there, clear of the real surface by less than the
+  // verifier's margin): every plan from here fails at t = 0 and the vehicle would never move again.
+  // Start instead from the nearest place up to 0.15 m away from those points where the body is clear
+  // by 5 cm more (just clear, the plan's first segment starts in collision for the search).
+  if (Eigen::Vector3d away; out.start.v.norm() < 1e-3 && out.start.a.norm() < 1e-3 && body_touches(out.start.p, &away))
+    for (double step = 0.01; step <= 0.15 + 1e-9; step += 0.01)
+      if (const Eigen::Vector3d q = out.start.p + step * away; !body_touches(q, nullptr, 0.05)) {
+        log::info("receding: the body at rest at (", out.start.p.transpose(), ") touches map points: plan ",
+                  out.plan_id, " starts ", step, " m away from them");
+        out.start.p = q;
+        ++nudges_;
+        break;
+      }
   // No attempt after all (the plan being flown already does what this one would): not counted.
   auto skip = [&](const char* why) {
     out.attempted = false;
@@ -869,6 +936,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
         if (++gp.tries > 4) {
           log::info("receding: recovery gave up: ", gp.tries - 1, " plans through the gap at (",
                     gp.axis.center.transpose(), ") failed");
+          if (given_up_gaps_.size() < 32) given_up_gaps_.push_back(gp.axis.center);
           gap_pass_.reset();
           goal = Error(ErrorCode::kFailed, "no local goal");
           out.recovery.clear();
@@ -878,6 +946,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       } else {
         log::info("receding: recovery gave up: the space behind the gap at (", gp.axis.center.transpose(),
                   ") stayed unknown");
+        if (given_up_gaps_.size() < 32) given_up_gaps_.push_back(gp.axis.center);
         gap_pass_.reset();
       }
     }
@@ -938,6 +1007,17 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     if (lg) {
       last_failure_no_goal_ = false;
       goal = lg;
+      if (beyond_gap_ && !gap_pass_) {
+        // Lining up with a gap past the wall ahead: kept to (a gap pass) until through or given up,
+        // not re-decided every replan (from the standoff the straight way looks better again, and
+        // back at the wall the gap again: it shuttled between them).
+        gap_pass_ = GapPass{*beyond_gap_, 0, 0, now};
+        out.recovery = "approach";
+        ++recoveries_;
+        log::info("receding: recovery approach: the wall ahead is passable at the gap at (",
+                  beyond_gap_->center.transpose(), "); lining up on its axis at (", beyond_gap_->standoff.transpose(),
+                  ")");
+      }
     } else if (at_rest && committed_finished(now) && last_failure_no_goal_) {
       // Stuck before something whose way through is not known: look at it from elsewhere.
       if (auto eg = next_viewpoint(out.start.p)) {
@@ -974,11 +1054,16 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     // Only when the vehicle is about to stop (the committed plan ends within 1 s): while it flies on a
     // plan that goes on, the next attempt from further along (with more of the gap mapped) is the
     // better try.
+    // Or, for a gap whose axis is known, while the vehicle is still farther from it than the
+    // standoff: lining up is then on the way, and from the axis the LiDAR sees straight through.
     const bool stopping = committed_.empty() || ns_to_s(committed_start_ns_ - now) + committed_.duration() < 1.0;
-    if (out.recovery.empty() && stopping && fail_streak_ >= 1 && !gap_pass_)
+    if (out.recovery.empty() && fail_streak_ >= 1 && !gap_pass_)
       for (const SegmentReport& seg : out.result.segments) {
         if (seg.hrs_path.empty()) continue;
-        if (auto g = gap_axis(seg.hrs_path)) {
+        auto g = gap_axis(seg.hrs_path);
+        const bool early = g && opt_.early_line_up && (g->center - out.start.p).dot(g->normal) > opt_.approach_m + 0.5;
+        if (!stopping && !early) break;
+        if (g) {
           gap_pass_ = GapPass{*g, 0, 0, now};
           ++recoveries_;
           log::info("receding: recovery approach: SE(3) failed in the gap at (", g->center.transpose(),
@@ -1173,6 +1258,30 @@ void RecedingPlanner::commit(RecedingOutcome& out, TimeNs now) {
   state_ = RecedingState::kFlying;
 }
 
+bool RecedingPlanner::body_touches(const Eigen::Vector3d& p, Eigen::Vector3d* away, double extra_m) const {
+  if (!maps_) return false;
+  // The verifier's body at rest (level), its margin and 5 mm (+ extra_m) more.
+  const double a = plan_vehicle_.radius_m + planner_opt_.verify.safety_margin_m + 0.005 + extra_m;
+  const double c = plan_vehicle_.half_height_m + planner_opt_.verify.safety_margin_m + 0.005 + extra_m;
+  std::vector<std::uint32_t> idx;
+  maps_->points.radius_query(p, a, idx);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (std::uint32_t i : idx) {
+    const Eigen::Vector3d e = maps_->points.points()[i] - p;
+    if ((e.x() * e.x() + e.y() * e.y()) / (a * a) + e.z() * e.z() / (c * c) < 1.0) {
+      sum += e;
+      ++n;
+    }
+  }
+  if (n == 0) return false;
+  if (away != nullptr) {
+    if (sum.norm() < 1e-9) return false;  // surrounded: no way out that is away from them all
+    *away = -sum.normalized();
+  }
+  return true;
+}
+
 std::optional<Eigen::Vector3d> RecedingPlanner::approach_on_axis(const std::vector<Eigen::Vector3d>& path) const {
   auto g = gap_axis(path);
   if (!g) return std::nullopt;
@@ -1187,9 +1296,14 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
   std::size_t k = 0;
   while (k < path.size() && !maps_->points.any_within(path[k], clear)) ++k;
   if (k == 0 || k == path.size()) return std::nullopt;
+  // The narrowest waypoint within the first 0.6 m of that run: the wall's opening. Farther on, the
+  // run can go on through a tube of unknown space's frontier behind a gap seen at a slant, whose
+  // narrowest place is no gap (its fitted "wall" was the tube's side: a line-up point far off).
   std::size_t m = k;
   double m_clear = 1e300;
-  for (std::size_t i = k; i < path.size() && maps_->points.any_within(path[i], clear); ++i) {
+  double run = 0.0;
+  for (std::size_t i = k; i < path.size() && run <= 0.6 && maps_->points.any_within(path[i], clear);
+       run += i + 1 < path.size() ? (path[i + 1] - path[i]).norm() : 0.0, ++i) {
     std::uint32_t idx = 0;
     double d = 0;
     if (maps_->points.nearest(path[i], clear, idx, d) && d < m_clear) {
@@ -1232,6 +1346,12 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
   Eigen::Vector3d normal = es.eigenvectors().col(0);
   if (normal.dot(through) < 0) normal = -normal;
   if (normal.dot(through) < 0.5) return std::nullopt;  // the way through is not across the wall
+  return gap_axis_at(center, normal);
+}
+
+std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis_at(const Eigen::Vector3d& center,
+                                                                     const Eigen::Vector3d& normal) const {
+  if (!maps_ || !(opt_.approach_m > 0)) return std::nullopt;
   // The gap's centre: the centroid of the free cells of the (inflated) high-resolution map in the
   // wall's slab around the narrowest waypoint (the waypoint itself lies anywhere in the opening).
   Eigen::Vector3d gap = center;

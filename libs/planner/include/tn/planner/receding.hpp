@@ -110,6 +110,13 @@ struct RecedingOptions {
   /// up with the gap, with a straight run-up, instead of from wherever the vehicle stopped (often
   /// off to the side or below the gap, where SE(3) from rest rarely converges). [m], [0, 10]; 0 = off.
   double approach_m = 0.0;
+  /// Start that line-up at the first such failure while the vehicle is still more than approach_m
+  /// + 0.5 m before the gap (along its axis), not only once the vehicle is about to stop. Off by default.
+  bool early_line_up = false;
+  /// When no admissible local goal makes progress and a wall blocks the straight way within 4 m,
+  /// the local goal is the standoff on the axis of the nearest gap the known free space leads
+  /// through past that wall (however far aside; its cone behind may hold no goal yet). Off by default.
+  bool gap_beyond_wall = false;
   /// While the committed plan still has a narrow place ahead, no distance / age replans (unsafe,
   /// waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
@@ -164,8 +171,8 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, approach [m], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m],
-  /// off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, hold_through_gaps, hold_past_gap [m],
+  /// safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -256,6 +263,15 @@ class RecedingPlanner {
     Eigen::Vector3d center, normal, standoff;
   };
   std::optional<GapAxis> gap_axis(const std::vector<Eigen::Vector3d>& path) const;
+  /// The gap around `near` (a point in the opening, within ~0.1 m of the wall's slab) in a wall of
+  /// unit normal `normal` (oriented towards the waypoint): its centre (the centroid of the inflated
+  /// high-resolution map's free cells in the slab within 0.7 m) and standoff, as gap_axis.
+  std::optional<GapAxis> gap_axis_at(const Eigen::Vector3d& near, const Eigen::Vector3d& normal) const;
+  /// Whether an obstacle point lies inside the verifier's level body at p (+ 5 mm + extra_m); `away`
+  /// (if not null): the unit direction away from those points (false when they surround p evenly).
+  bool body_touches(const Eigen::Vector3d& p, Eigen::Vector3d* away, double extra_m = 0.0) const;
+  /// Plans started up to 0.15 m from a rest state whose body touched map points (see step()).
+  std::uint64_t start_nudges() const { return nudges_; }
   /// The committed trajectory's state at tn time t (its end state past the end, rest before start).
   std::optional<traj::State> committed_state(TimeNs t) const;
 
@@ -305,6 +321,7 @@ class RecedingPlanner {
   bool waypoint_advanced_ = false;
   bool mission_new_ = false;
   std::optional<map::DualMap> maps_;
+  std::uint64_t nudges_ = 0;
   std::optional<map::DualMap> replaced_maps_;  // the map before maps_ (see take_replaced_map)
   double map_build_s_ = 0.0, safety_check_s_ = 0.0;
   bool have_state_ = false;
@@ -344,6 +361,10 @@ class RecedingPlanner {
     TimeNs stage_since = 0;
   };
   std::optional<GapPass> gap_pass_;
+  // The gap local_goal lined up with past a blocking wall (gap_beyond_wall), for step() to commit to
+  // as a gap pass; and the gaps whose pass was given up (not lined up with again).
+  mutable std::optional<GapAxis> beyond_gap_;
+  std::vector<Eigen::Vector3d> given_up_gaps_;
   // The explore recovery: no known free space makes progress (a wall whose way through is not seen):
   // viewpoints that widen the view of it — back off, then along it either way, then further back.
   struct Explore {
