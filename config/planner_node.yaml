@@ -25,6 +25,9 @@ receding:
   retreat_after: 8       # failed attempts in a row at rest before the next goal backs off (0 = never)
   retreat: 1.0           # [m] how far back (away from the waypoint, in known free space)
   approach: 1.5          # [m] after an SE(3) failure, next stop this far before the narrow place, straight back along the way through it (0 = off)
+  early_line_up: false   # ... also while still farther than approach + 0.5 m before the gap, not only when about to stop
+  gap_beyond_wall: true  # no admissible goal makes progress, a wall blocks the way within 4 m: line up on the axis of the
+                         # nearest gap the known free space leads through past it (however far aside), committed as a gap pass
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
   hold_past_gap: 0.6     # [m] ... until this far past its last SE(3) instant where the body sphere does not fit (0: the last SE(3) piece's end)
   safe_stop: true        # committed plan unsafe in a new map and the replan failed: publish a verified stop instead

@@ -1344,6 +1344,27 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
   const Eigen::Vector3d ev = es.eigenvalues();
   if (!(ev(0) < 0.35 * ev(1))) return std::nullopt;  // not a plane
   Eigen::Vector3d normal = es.eigenvectors().col(0);
+  // Refit on the points within 5 cm of that plane: the wall's face, without the opening's inner
+  // edges and the frontier just behind the wall, which tilted the normal (a standoff 0.4 m off the
+  // axis, and every pass from it failed: gaps9612).
+  {
+    Eigen::Vector3d m2 = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> in;
+    for (std::uint32_t i : idx) {
+      const Eigen::Vector3d q = maps_->points.points()[i];
+      const double along = (q - center).dot(through);
+      if (along < -0.4 || along > 0.15 || std::abs((q - mean).dot(normal)) > 0.05) continue;
+      in.push_back(q);
+      m2 += q;
+    }
+    if (in.size() >= 12) {
+      m2 /= static_cast<double>(in.size());
+      Eigen::Matrix3d c2 = Eigen::Matrix3d::Zero();
+      for (const Eigen::Vector3d& q : in) c2 += (q - m2) * (q - m2).transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es2(c2);
+      if (es2.eigenvalues()(0) < 0.35 * es2.eigenvalues()(1)) normal = es2.eigenvectors().col(0);
+    }
+  }
   if (normal.dot(through) < 0) normal = -normal;
   if (normal.dot(through) < 0.5) return std::nullopt;  // the way through is not across the wall
   return gap_axis_at(center, normal);
