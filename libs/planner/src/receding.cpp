@@ -817,9 +817,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   } else if (off_plan()) {
     // Not on the committed plan any more: plan from the vehicle, extrapolated to the start time.
     const traj::State on = *committed_state(vehicle_stamp_);
-    out.start = traj::State{};
-    out.start.v = vehicle_state_.v;
-    out.start.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(out.start_time_ns - vehicle_stamp_));
+    out.start = vehicle_start(out.start_time_ns);
     ++off_plan_starts_;
     from_vehicle = true;
     log::info("receding: the vehicle is ", (vehicle_state_.p - on.p).norm(), " m / ", (vehicle_state_.v - on.v).norm(),
@@ -1149,13 +1147,7 @@ bool RecedingPlanner::try_safe_stop(RecedingOutcome& out, TimeNs now) {
   // now (the failed attempt took time), or the vehicle's own state when it is off that plan.
   const TimeNs t_now = clock_ != nullptr ? std::max(now, clock_->now()) : now;
   const TimeNs t0 = t_now + s_to_ns(opt_.planning_latency_s);
-  traj::State s;
-  if (off_plan()) {
-    s.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(t0 - vehicle_stamp_));
-    s.v = vehicle_state_.v;
-  } else {
-    s = *committed_state(t0);
-  }
+  const traj::State s = off_plan() ? vehicle_start(t0) : *committed_state(t0);
   // The gentlest brake that passes: durations from a deceleration of 1/4, 1/2, 3/4 of a_max (and
   // 1.4 times longer), rest points where a smooth brake from that speed ends (0.3-0.5·v·T on).
   verify::VerifyReport rep;
@@ -1173,8 +1165,6 @@ bool RecedingPlanner::try_safe_stop(RecedingOutcome& out, TimeNs now) {
           if (!rep.ok) continue;
           log::warn("receding: plan ", out.plan_id, " failed with the committed plan unsafe: a verified stop at (",
                     e.p.transpose(), ") in ", T, " s replaces it");
-          const int streak = fail_streak_;
-          const double scale = reach_scale_;
           out.start = s;
           out.start_time_ns = t0;
           out.goal = e;
@@ -1183,10 +1173,7 @@ bool RecedingPlanner::try_safe_stop(RecedingOutcome& out, TimeNs now) {
           out.result.traj = stop;
           out.recovery = "stop";
           ++recoveries_;
-          commit(out, now);
-          --successes_;  // not a plan of the mission: the failure stands
-          fail_streak_ = streak;
-          reach_scale_ = scale;
+          install(out, now);  // not a plan of the mission: the failure and its streak stand
           failed_ = true;
           last_failure_ns_ = now;
           view_.reset();
@@ -1240,6 +1227,14 @@ void RecedingPlanner::update_se3_end() {
 }
 
 void RecedingPlanner::commit(RecedingOutcome& out, TimeNs now) {
+  install(out, now);
+  failed_ = false;
+  reach_scale_ = 1.0;
+  fail_streak_ = 0;
+  ++successes_;
+}
+
+void RecedingPlanner::install(RecedingOutcome& out, TimeNs now) {
   out.ok = true;
   out.traj = out.result.traj;
   committed_ = out.traj;
@@ -1251,11 +1246,14 @@ void RecedingPlanner::commit(RecedingOutcome& out, TimeNs now) {
   last_plan_ns_ = now;
   unsafe_ = false;
   unsafe_reason_.clear();
-  failed_ = false;
-  reach_scale_ = 1.0;
-  fail_streak_ = 0;
-  ++successes_;
   state_ = RecedingState::kFlying;
+}
+
+traj::State RecedingPlanner::vehicle_start(TimeNs t) const {
+  traj::State s;  // a = j = 0
+  s.v = vehicle_state_.v;
+  s.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(t - vehicle_stamp_));
+  return s;
 }
 
 bool RecedingPlanner::body_touches(const Eigen::Vector3d& p, Eigen::Vector3d* away, double extra_m) const {

@@ -303,7 +303,12 @@ class RecedingPlanner {
   RecedingPlanner(const VehicleConfig& vehicle, const PlannerOptions& planner, const RecedingOptions& options);
   void check_committed(TimeNs now);
   void update_waypoint();
+  // commit(): install() the outcome's plan as the committed one, plus the bookkeeping of a success
+  // (failure streak, reach, counters); install() alone for a recovery stop after a failure.
   void commit(RecedingOutcome& out, TimeNs now);
+  void install(RecedingOutcome& out, TimeNs now);
+  // The vehicle's state extrapolated to tn time t (position by its velocity; a = j = 0).
+  traj::State vehicle_start(TimeNs t) const;
   // The safe_stop fallback: true (and `out` a committed success, recovery "stop") if a verified
   // stop replaced the unsafe committed plan.
   bool try_safe_stop(RecedingOutcome& out, TimeNs now);
