@@ -500,6 +500,25 @@ TEST(Receding, AWallWhoseGapLiesFarAsideLeadsToTheStandoffOnThatGapsAxis) {
   if (g0.ok()) {
     EXPECT_GT(std::abs(g0->y() - 1.0), 0.3) << g0->transpose();
   }
+  // Farther back (3 m before the wall) goals before the wall make progress: only with
+  // gap_before_goal does the local goal line up with the gap already from there.
+  const Vector3d back(2.0, -1.0, 1.5);
+  o.gap_beyond_wall = true;
+  for (const bool before : {false, true}) {
+    o.gap_before_goal = before;
+    auto q = RecedingPlanner::create(w.vehicle, w.planner, o);
+    ASSERT_TRUE(q.ok());
+    ASSERT_TRUE((*q)->set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+    ASSERT_TRUE((*q)->set_map(w.map.snapshot(), 0).ok());
+    const auto gb = (*q)->local_goal(back, 15.0);
+    ASSERT_TRUE(gb.ok()) << gb.status().message();
+    if (before) {
+      EXPECT_NEAR(gb->y(), 1.0, 0.15) << gb->transpose();
+      EXPECT_NEAR(gb->z(), 1.5, 0.15) << gb->transpose();
+    } else {
+      EXPECT_GT(std::abs(gb->y() - 1.0), 0.3) << gb->transpose();
+    }
+  }
 }
 
 // At rest with the wall's mapped surface 2 cm inside the verifier's body (a stop that ended beside a

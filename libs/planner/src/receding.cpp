@@ -104,6 +104,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("approach", approach_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("early_line_up", early_line_up));
   TN_RETURN_IF_ERROR(n.get("gap_beyond_wall", gap_beyond_wall));
+  TN_RETURN_IF_ERROR(n.get("gap_before_goal", gap_before_goal));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("safe_stop", safe_stop));
@@ -669,7 +670,10 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
     // No admissible goal makes progress, and the wall ahead is passable somewhere (the flood got
     // past it through a gap, however far aside and however little of the space behind is known):
     // line up on the nearest such gap's axis, standoff before it.
-    if ((!fg || fg->progress_m < 1.0) && wall) {
+    // Also when the best goal stays before the wall (the flood's goal in front of it, e.g. at its
+    // face on the straight way): flying there first and lining up from there made a loop back.
+    const bool fg_past = fg && (fg->p - fo.beyond_origin).dot(fo.beyond_normal) > 0.3;
+    if (wall && (!fg || fg->progress_m < 1.0 || (opt_.gap_before_goal && !fg_past))) {
       const internal::FloodFrontier past = flood_->beyond(*maps_);
       // Where that way crosses the wall's face: a point in the opening.
       for (const Eigen::Vector3d& q : past.path) {
