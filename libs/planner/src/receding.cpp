@@ -105,6 +105,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("early_line_up", early_line_up));
   TN_RETURN_IF_ERROR(n.get("gap_beyond_wall", gap_beyond_wall));
   TN_RETURN_IF_ERROR(n.get("gap_before_goal", gap_before_goal));
+  TN_RETURN_IF_ERROR(n.get("pass_on_arrival", pass_on_arrival));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("safe_stop", safe_stop));
@@ -909,7 +910,10 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       log::info("receding: recovery done: through the gap at (", gp.axis.center.transpose(), ")");
       gap_pass_.reset();
     } else if (gp.stage == 0) {
-      if ((out.start.p - gp.axis.standoff).norm() < 0.3 && resting) {
+      // There (at rest; with pass_on_arrival already on the last 0.3 m below 1 m/s, coming to it
+      // along the axis: the pass starts without the stop).
+      const bool arriving = opt_.pass_on_arrival && out.start.v.norm() < 1.0;
+      if ((out.start.p - gp.axis.standoff).norm() < 0.3 && (resting || arriving)) {
         gp.stage = 1;
         gp.stage_since = now;
       } else if ((committed_goal_ - gp.axis.standoff).norm() < 1e-6 && !committed_.empty() && !unsafe_ &&

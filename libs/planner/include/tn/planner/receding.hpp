@@ -120,6 +120,9 @@ struct RecedingOptions {
   /// With gap_beyond_wall: line up with that gap also when the best admissible goal lies before the
   /// wall (not 0.3 m past its plane), not only when no goal makes 1 m of progress. Off by default.
   bool gap_before_goal = false;
+  /// A gap pass's line-up ends (and the plan through starts) once the committed state is within
+  /// 0.3 m of the standoff below 1 m/s, not only at rest there. Off by default.
+  bool pass_on_arrival = false;
   /// While the committed plan still has a narrow place ahead, no distance / age replans (unsafe,
   /// waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
@@ -174,7 +177,8 @@ struct RecedingOptions {
   /// Keys: horizon, replan_distance [m], planning_latency [s], adapt_latency, latency_factor,
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
-  /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, hold_through_gaps,
+  /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
+  /// hold_through_gaps,
   /// hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed [m/s], frontier_points,
   /// verify_cell_margin.
   Status load(const ConfigNode& node);
