@@ -70,7 +70,7 @@ void usage(FILE* out) {
                "  --start x,y,z         start position [m] (overrides start.position)\n"
                "  --rate-factor F       sim seconds per wall second, (0, 10] (overrides rate_factor)\n"
                "  --profile FILE.xml    DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
-               "  --domain N            DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+               "  --domain N            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
                "  --log-level L         debug|info|warn|error (info)\n"
                "  --replay FILE.mcap    backend replay of this recording (overrides backend and replay.file)\n"
                "Recording: `tn record FILE.mcap` (every topic on the bus) or `tn fly --record FILE.mcap`.\n");

@@ -69,7 +69,7 @@ void usage(FILE* out) {
                "usage: tn-tracker --config config/tracker.yaml [options]\n"
                "  --vehicle FILE.yaml   vehicle (default $TN_VEHICLE or config/vehicle.yaml)\n"
                "  --profile FILE.xml    DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
-               "  --domain N            DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+               "  --domain N            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
                "  --log-level L         debug|info|warn|error (info)\n");
 }
 

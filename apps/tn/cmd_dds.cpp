@@ -66,7 +66,7 @@ void usage(FILE* out) {
                "  ping             measure round trips through a pong process\n"
                "      --count N (200) --size-kib K (0: header only) --interval-ms M (5) --qos event|sensor (event)\n"
                "common: --profile FILE (XML profiles; default $TN_DDS_PROFILE or %s)\n"
-               "        --domain D (DDS domain id; default $TN_DDS_DOMAIN or 0)\n",
+               "        --domain D (DDS domain id; default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n",
                std::string(tt::topics::kTrajectory).c_str(), kPingTopic, kPongTopic, tt::kDefaultProfileFile);
 }
 

@@ -46,7 +46,7 @@ void usage(FILE* out) {
                "  --wait-s S      wait up to S s for a subscriber and its acknowledgment (10; 0: do not wait)\n"
                "  --hold          stay until Ctrl-C so late subscribers get it (transient local)\n"
                "  --profile FILE  DDS profiles (default $TN_DDS_PROFILE or %s)\n"
-               "  --domain D      DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+               "  --domain D      DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
                "exit: 0 ok, 1 no subscriber / no acknowledgment in time, 2 bad file or option\n",
                std::string(tt::topics::kMission).c_str(), tt::kDefaultProfileFile);
 }

@@ -71,7 +71,7 @@ constexpr const char* kHelp =
     "  --queue-mib Q         samples waiting for the writer, at most Q MiB, [1, 65536] (default 256);\n"
     "                        beyond it samples are dropped and counted\n"
     "  --profile FILE        DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
-    "  --domain D            DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+    "  --domain D            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
     "  --quiet               no progress line (one per second on stderr otherwise)\n"
     "  --verify              (info) also stream the whole file: every chunk decompressed and CRC-checked,\n"
     "                        payload bytes per channel counted, counts compared with the summary\n"

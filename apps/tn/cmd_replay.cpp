@@ -45,7 +45,7 @@ constexpr const char* kHelp =
     "  --rate R           speed factor on the recorded timing, (0, 100] (default 1)\n"
     "  --start-delay S    wall seconds before the first message, [0, 60] (default 1: discovery)\n"
     "  --profile FILE     DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
-    "  --domain D         DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+    "  --domain D         DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
     "  --quiet            no progress line\n"
     "\n"
     "Last stdout line: REPLAY {\"file\": ..., \"published\": N, \"topics\": {...}, \"errors\": E}.\n"

@@ -47,7 +47,8 @@ void usage(FILE* out) {
       "      --count N (0: until Ctrl-C / timeout) --timeout-s T (0: none) --max-items K (64, longer arrays cut)\n"
       "  hz TOPIC            rate, jitter (std of inter-arrival), bandwidth, one line per window\n"
       "      --window-s W (1) --windows N (0: until Ctrl-C / timeout) --timeout-s T (0: none)\n"
-      "common: --profile FILE (default $TN_DDS_PROFILE or %s) --domain D ($TN_DDS_DOMAIN or 0)\n"
+      "common: --profile FILE (default $TN_DDS_PROFILE or %s) --domain D ($TN_DDS_DOMAIN, else the profile's "
+      "<domainId>, else 73)\n"
       "        $ROS_DISCOVERY_SERVER=host:port[;host:port]: discover through `fastdds discovery` servers\n"
       "exit: 0 ok, 1 nothing (or fewer than N samples) arrived in time, 2 bad input\n",
       tt::kDefaultProfileFile);

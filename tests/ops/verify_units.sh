@@ -29,9 +29,12 @@ for s in "${services[@]}"; do
   f="$units/$s.service"
   [ -f "$f" ] || continue
   for want in "Type=notify" "Restart=on-failure" "PartOf=tn-stack.target" "WantedBy=tn-stack.target" \
-              "Environment=TN_DDS_PROFILE=" "Environment=TN_DDS_DOMAIN=" "ExecStart=/opt/threadneedle/bin/$s "; do
+              "Environment=TN_DDS_PROFILE=" "EnvironmentFile=-/etc/threadneedle/stack.env" "ExecStart=/opt/threadneedle/bin/$s "; do
     grep -q "^$want" "$f" || err "$f: no line starting with '$want'"
   done
+  # The domain is one setting for the whole stack (the profile's <domainId>, else 73; stack.env may
+  # override it for all units at once): no unit pins its own.
+  grep -q '^Environment=.*TN_DDS_DOMAIN' "$f" && err "$f: sets TN_DDS_DOMAIN itself (the domain is the stack's one setting)"
   grep -Eq '^WatchdogSec=[1-9]' "$f" || err "$f: WatchdogSec is not set to a positive time"
   grep -q "$s.service" <(grep '^Wants=' "$units/tn-stack.target") || err "tn-stack.target does not want $s.service"
   # Every config file named on the command line or in Environment= exists in the repository.

@@ -14,6 +14,13 @@ tn_add_gtest(test_transport_profile_prod
   DEPS tn::transport
   LABELS unit
   TIMEOUT 60)
+# The domain: the default (not 0), a profile's <domainId>, $TN_DDS_DOMAIN; forked children, one
+# profile file each.
+tn_add_gtest(test_transport_domain
+  SOURCES test_domain.cpp test_support.cpp
+  DEPS tn::transport
+  LABELS unit
+  TIMEOUT 60)
 tn_add_gtest(test_transport_processes
   SOURCES test_processes.cpp test_support.cpp
   DEPS tn::transport

@@ -118,7 +118,7 @@ TEST(Profiles, DomainIdFromOptionsOrEnvironment) {
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find(kDomainEnv), std::string::npos) << bad.status().message();
   ::unsetenv(kDomainEnv);
-  EXPECT_EQ(*resolve_domain_id(-1), 0);
+  EXPECT_EQ(*resolve_domain_id(-1), kDefaultDomainId) << "not 0: the default of every Fast DDS / ROS 2 process";
 }
 
 TEST(Profiles, OptionsLoadFromYaml) {

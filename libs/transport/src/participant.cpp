@@ -73,7 +73,7 @@ Status ParticipantOptions::load(const ConfigNode& node) {
   return Status::Ok();
 }
 
-Expected<int> resolve_domain_id(int requested) {
+Expected<int> resolve_domain_id(int requested, const std::string& profile_file) {
   if (requested >= 0) {
     if (requested > kMaxDomainId)
       return InvalidArgument("DDS domain id ", requested, " is outside [0, ", kMaxDomainId, "]");
@@ -82,13 +82,20 @@ Expected<int> resolve_domain_id(int requested) {
   if (requested != -1)
     return InvalidArgument("DDS domain id ", requested, " is outside [0, ", kMaxDomainId, "] (or -1)");
   const char* env = std::getenv(kDomainEnv);
-  if (env == nullptr || *env == '\0') return 0;
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(env, &end, 10);
-  if (errno != 0 || end == env || *end != '\0' || v < 0 || v > kMaxDomainId)
-    return InvalidArgument("$", kDomainEnv, " = '", env, "' is not a DDS domain id in [0, ", kMaxDomainId, "]");
-  return static_cast<int>(v);
+  if (env != nullptr && *env != '\0') {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(env, &end, 10);
+    if (errno != 0 || end == env || *end != '\0' || v < 0 || v > kMaxDomainId)
+      return InvalidArgument("$", kDomainEnv, " = '", env, "' is not a DDS domain id in [0, ", kMaxDomainId, "]");
+    return static_cast<int>(v);
+  }
+  if (!profile_file.empty()) {
+    auto from_profile = profile_domain_id(profile_file);
+    if (!from_profile) return from_profile.status();
+    if (*from_profile) return **from_profile;
+  }
+  return kDefaultDomainId;
 }
 
 Expected<std::string> resolve_profile_file(const std::string& requested) {
@@ -209,6 +216,38 @@ Status load_profile_file(const std::string& path) {
   return result;
 }
 
+Expected<std::optional<int>> profile_domain_id(const std::string& path) {
+  std::error_code ec;
+  std::string key = std::filesystem::weakly_canonical(path, ec).string();
+  if (ec) key = path;
+  {
+    std::lock_guard<std::mutex> lock(g_profiles_mu);
+    auto it = g_profile_results.find(key);
+    if (it == g_profile_results.end() || !it->second.ok())
+      return Error(ErrorCode::kInternal, "DDS profile file '", path, "' is not loaded");
+  }
+  // Only the participant profile's own element counts: the text from its profile_name to its
+  // closing tag (Fast DDS fills domainId = 0 for a profile that sets none).
+  std::ifstream in(path);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  const std::size_t name_at = text.find(str("\"", kParticipantProfile, "\""));
+  if (name_at == std::string::npos) return std::optional<int>{};
+  const std::size_t end_at = text.find("</participant>", name_at);
+  const std::size_t dom_at = text.find("<domainId>", name_at);
+  if (dom_at == std::string::npos || (end_at != std::string::npos && dom_at > end_at)) return std::optional<int>{};
+  eprosima::fastrtps::ParticipantAttributes pa;
+  if (xml::XMLProfileManager::fillParticipantAttributes(std::string(kParticipantProfile), pa, false) !=
+      xml::XMLP_ret::XML_OK)
+    return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' lacks the participant profile '",
+                 kParticipantProfile, "'");
+  if (pa.domainId > static_cast<std::uint32_t>(kMaxDomainId))
+    return InvalidArgument("DDS profile file '", path, "': participant profile '", kParticipantProfile, "' <domainId> ",
+                           pa.domainId, " is outside [0, ", kMaxDomainId, "]");
+  return std::optional<int>{static_cast<int>(pa.domainId)};
+}
+
 namespace {
 
 QosSummary summarize(const eprosima::fastrtps::TopicAttributes& topic, bool reliable, bool transient_local) {
@@ -288,11 +327,11 @@ Expected<dds::Topic*> Participant::Impl::topic(const detail::EndpointSpec& spec,
 }
 
 Expected<Participant> Participant::create(const ParticipantOptions& options) {
-  auto domain = resolve_domain_id(options.domain_id);
-  if (!domain) return domain.status();
   auto file = resolve_profile_file(options.profile_file);
   if (!file) return file.status();
   TN_RETURN_IF_ERROR(load_profile_file(*file));
+  auto domain = resolve_domain_id(options.domain_id, *file);
+  if (!domain) return domain.status();
   register_type_objects();
 
   auto* factory = dds::DomainParticipantFactory::get_instance();

@@ -642,11 +642,11 @@ int Spy::domain_id() const { return impl_->domain_id; }
 const std::string& Spy::profile_file() const { return impl_->profile_file; }
 
 Expected<std::unique_ptr<Spy>> Spy::create(const SpyOptions& options) {
-  auto domain = resolve_domain_id(options.participant.domain_id);
-  if (!domain) return domain.status();
   auto file = resolve_profile_file(options.participant.profile_file);
   if (!file) return file.status();
   TN_RETURN_IF_ERROR(load_profile_file(*file));
+  auto domain = resolve_domain_id(options.participant.domain_id, *file);
+  if (!domain) return domain.status();
   // Nested user types of our own messages resolve from this registry (see spy.hpp).
   register_type_objects();
 

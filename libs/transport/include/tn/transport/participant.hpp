@@ -1,7 +1,7 @@
 #pragma once
 // A DDS domain participant (RAII) configured from threadneedle's XML profile file.
 //
-//   tn::transport::ParticipantOptions opts;            // domain from $TN_DDS_DOMAIN or 0,
+//   tn::transport::ParticipantOptions opts;            // domain: $TN_DDS_DOMAIN, the profile's, or 73
 //   auto participant = tn::transport::Participant::create(opts);   // profiles from config/dds/
 //   if (!participant) return participant.status();     // e.g. "DDS profile file 'x.xml' is malformed ..."
 //   auto pub = tn::transport::Publisher<tn_msgs::Trajectory>::create(*participant, topics::kTrajectory);
@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "tn/core/config.hpp"
@@ -21,14 +22,21 @@
 
 namespace tn::transport {
 
-inline constexpr int kMaxDomainId = 232;                      ///< UDP port mapping limit.
+inline constexpr int kMaxDomainId = 232;  ///< UDP port mapping limit.
+/// The stack's domain when nothing else sets one: not 0, the default of Fast DDS and ROS 2, so a
+/// stray DDS or ROS 2 process on the vehicle's network does not join the stack by accident; below
+/// the tests' private domains [100, 230).
+inline constexpr int kDefaultDomainId = 73;
 inline constexpr const char* kDomainEnv = "TN_DDS_DOMAIN";    ///< Domain id override.
 inline constexpr const char* kProfileEnv = "TN_DDS_PROFILE";  ///< Profile file override.
 inline constexpr const char* kDefaultProfileFile = "config/dds/threadneedle.xml";
 inline constexpr const char* kShmProfileFile = "config/dds/threadneedle-shm.xml";
 
 struct ParticipantOptions {
-  /// DDS domain id, [0, 232]; -1: $TN_DDS_DOMAIN if set, else 0.
+  /// DDS domain id, [0, 232]; -1: $TN_DDS_DOMAIN if set, else the `<domainId>` of the profile
+  /// file's participant profile `tn_participant` if it has one, else kDefaultDomainId (73). The
+  /// profile file is what every daemon and tool of a deployment loads ($TN_DDS_PROFILE), so its
+  /// `<domainId>` is the one place to move the whole stack to another domain.
   int domain_id = -1;
   /// XML profile file; "": $TN_DDS_PROFILE if set, else config/dds/threadneedle.xml found from the
   /// working directory or the executable's directory (tn::find_repo_file).
@@ -49,8 +57,14 @@ struct QosSummary {
   double heartbeat_period_s = 0;  ///< Reliable writers: heartbeat period [s] (0 for readers).
 };
 
-/// The domain id for `requested` (-1 → $TN_DDS_DOMAIN → 0); errors name the variable.
-Expected<int> resolve_domain_id(int requested);
+/// The domain id for `requested`: an id in [0, 232] as is; -1 → $TN_DDS_DOMAIN → the `<domainId>`
+/// of `profile_file`'s participant profile (a file loaded with load_profile_file; "" skips it) →
+/// kDefaultDomainId. Errors name the variable or the file.
+Expected<int> resolve_domain_id(int requested, const std::string& profile_file = "");
+/// The `<domainId>` a loaded profile file sets in its participant profile `tn_participant`
+/// (nullopt: it sets none); an error names the file when the profile was not loaded or the id is
+/// outside [0, 232].
+Expected<std::optional<int>> profile_domain_id(const std::string& profile_file);
 /// The profile file for `requested` ("" → $TN_DDS_PROFILE → config/dds/threadneedle.xml).
 Expected<std::string> resolve_profile_file(const std::string& requested);
 
