@@ -56,6 +56,11 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_units.sh ${PROJECT_SOURCE_DIR}/config/systemd
                    ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
   set_tests_properties(test_ops_systemd_units PROPERTIES LABELS ops TIMEOUT 60)
+  # Their sandbox: `systemd-analyze security --offline=true` exposure <= 2.0 per service, real time
+  # and Fast DDS shared memory kept (skipped, exit 77, only without systemd-analyze).
+  add_test(NAME test_ops_unit_security
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/unit_security.sh ${PROJECT_SOURCE_DIR}/config/systemd 2.0)
+  set_tests_properties(test_ops_unit_security PROPERTIES LABELS ops TIMEOUT 60 SKIP_RETURN_CODE 77)
 
   # sd_notify READY / WATCHDOG (and the SIGUSR2 stall) against a NOTIFY_SOCKET the test owns.
   tn_add_gtest(test_ops_notify
