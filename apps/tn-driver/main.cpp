@@ -38,6 +38,7 @@
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/log.hpp"
+#include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/mesh.hpp"
@@ -58,7 +59,7 @@ using SteadyTime = std::chrono::steady_clock::time_point;
 constexpr const char* kNode = "tn-driver";
 
 int fail(int code, const tn::Status& s) {
-  std::fprintf(stderr, "tn-driver: %s\n", s.message().c_str());
+  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-driver: ", s.message()));  // <3> under journald
   return code;
 }
 

@@ -18,6 +18,7 @@
 #include "daemon_hooks.hpp"
 #include "mapper_core.hpp"
 #include "tn/core/log.hpp"
+#include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/transport/map_msgs.hpp"
@@ -31,7 +32,7 @@ namespace tt = tn::transport;
 namespace {
 
 int fail(int code, const tn::Status& s) {
-  std::fprintf(stderr, "tn-mapper: %s\n", s.message().c_str());
+  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-mapper: ", s.message()));  // <3> under journald
   return code;
 }
 

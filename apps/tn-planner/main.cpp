@@ -37,6 +37,7 @@
 #include "daemon_hooks.hpp"
 #include "tn/core/file_watch.hpp"
 #include "tn/core/log.hpp"
+#include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/planner/mission_check.hpp"
@@ -54,7 +55,7 @@ namespace tt = tn::transport;
 namespace {
 
 int fail(int code, const tn::Status& s) {
-  std::fprintf(stderr, "tn-planner: %s\n", s.message().c_str());
+  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-planner: ", s.message()));  // <3> under journald
   return code;
 }
 

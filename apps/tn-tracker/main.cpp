@@ -43,6 +43,7 @@
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/log.hpp"
+#include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/transport/participant.hpp"
@@ -60,7 +61,7 @@ namespace tc = tn::control;
 constexpr const char* kNode = "tn-tracker";
 
 int fail(int code, const tn::Status& s) {
-  std::fprintf(stderr, "tn-tracker: %s\n", s.message().c_str());
+  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-tracker: ", s.message()));  // <3> under journald
   return code;
 }
 

@@ -62,6 +62,11 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/unit_security.sh ${PROJECT_SOURCE_DIR}/config/systemd 2.0)
   set_tests_properties(test_ops_unit_security PROPERTIES LABELS ops TIMEOUT 60 SKIP_RETURN_CODE 77)
 
+  # Syslog priority prefixes for journald when $JOURNAL_STREAM names stderr (a real tn-mapper).
+  add_test(NAME test_ops_journal_priority
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/journal_priority.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_ops_journal_priority PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
+
   # sd_notify READY / WATCHDOG (and the SIGUSR2 stall) against a NOTIFY_SOCKET the test owns.
   tn_add_gtest(test_ops_notify
     SOURCES test_notify.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
