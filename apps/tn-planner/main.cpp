@@ -22,11 +22,25 @@
 // After a restart (no committed plan) the first plan waits until the vehicle is at rest (odometry
 // speed below receding.stop_speed): it starts at rest where the vehicle is, and the tracker brings
 // the vehicle to rest on its own (it follows the last plan to its stop, or brakes).
+//
+// The systemd watchdog (WATCHDOG=1) is fed by the MAIN thread, not by the planning thread: it is fed
+// while the planning thread is healthy, i.e. iterating (its last iteration less than 1 s ago) or
+// inside a planning step that started less than its deadline ago — the planner's `timeout` plus
+// `plan_deadline_margin` (planner_node.yaml, optional, default 2 s, (0, 600]). So a plan may take as
+// long as its timeout allows (the shipped 60 s, far beyond WatchdogSec=2s) without the service being
+// killed. A step past its deadline is ABANDONED, not waited for: its result is never published (its
+// statuses go out as failed, "abandoned"), and the watchdog starves, so systemd restarts the daemon
+// (the only way to stop a computation that ignores its deadline); the tracker meanwhile flies the
+// committed plan to its stop. On SIGTERM the daemon waits at most 1 s for a running step, then exits
+// without it. Debug hooks: SIGUSR2 stalls the main loop (the watchdog stops, as before);
+// $TN_DEBUG_PLAN_DELAY_S = D makes every planning step that is due take D s longer (the planning
+// thread sleeps inside the step, after its start time was fixed), so a test gets a slow plan.
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -66,6 +80,7 @@ struct NodeConfig {
   double loop_rate_hz = 100;
   double heartbeat_period_s = 0.5;
   bool mission_watch = true;
+  double plan_deadline_margin_s = 2.0;  // a planning step's deadline: planner timeout + this
   std::optional<tn::map::Aabb> mission_bounds;
   tn::planner::RecedingOptions receding;
   tn::RealtimeOptions realtime;
@@ -84,6 +99,7 @@ tn::Expected<NodeConfig> load_config(const std::string& path) {
   TN_RETURN_IF_ERROR(root->get("loop_rate", c.loop_rate_hz, tn::Range::Closed(1, 1000), "Hz"));
   TN_RETURN_IF_ERROR(root->get("heartbeat_period", c.heartbeat_period_s, tn::Range::OpenClosed(0, 10), "s"));
   TN_RETURN_IF_ERROR(root->get("mission_watch", c.mission_watch));
+  TN_RETURN_IF_ERROR(root->get("plan_deadline_margin", c.plan_deadline_margin_s, tn::Range::OpenClosed(0, 600), "s"));
   if (root->has("mission_bounds")) {
     auto b = root->child("mission_bounds");
     if (!b) return b.status();
@@ -122,6 +138,28 @@ tn::planner::Mission mission_from_msg(const tn_msgs::Mission& m) {
   out.speed_limit_mps = m.has_speed_limit() ? m.speed_limit_mps() : 0.0;
   return out;
 }
+
+/// $TN_DEBUG_PLAN_DELAY_S: seconds added to every planning step (0: unset); bad values are an error.
+tn::Expected<double> debug_plan_delay_s() {
+  const char* e = std::getenv("TN_DEBUG_PLAN_DELAY_S");
+  if (e == nullptr || *e == '\0') return 0.0;
+  char* end = nullptr;
+  const double v = std::strtod(e, &end);
+  if (end == e || *end != '\0' || !(v >= 0 && v <= 600))
+    return tn::InvalidArgument("$TN_DEBUG_PLAN_DELAY_S = '", e, "' is not a delay in [0, 600] s");
+  return v;
+}
+
+std::int64_t steady_ns() { return tn::SteadyClock().now(); }
+
+/// What the main thread knows about the planning thread (it feeds the watchdog from this).
+struct PlanningProgress {
+  std::mutex mu;
+  std::int64_t loop_ns = steady_ns();  ///< Steady time of the planning loop's last iteration.
+  std::int64_t step_start_ns = 0;      ///< Steady start of the running step (0: none running).
+  std::uint64_t step = 0;              ///< Number of the running (or last) step.
+  std::uint64_t abandoned = 0;         ///< The step the main thread abandoned (0: none).
+};
 
 /// Published plan ids are this process's start time in microseconds (Unix) plus the planner's
 /// attempt counter: they keep increasing across restarts (the tracker takes only newer ids), and
@@ -179,6 +217,9 @@ int main(int argc, char** argv) {
   if (!vehicle) return fail(2, vehicle.status());
   auto popt = tn::planner::load_planner_options(resolve(args->get("planner", cfg->planner_config)));
   if (!popt) return fail(2, popt.status());
+  auto plan_delay = debug_plan_delay_s();
+  if (!plan_delay) return fail(2, plan_delay.status());
+  const std::int64_t step_deadline_ns = tn::s_to_ns(popt->timeout_s + cfg->plan_deadline_margin_s);
   std::optional<tn::planner::Mission> file_mission;
   const std::string mission_path = resolve(args->get("mission", cfg->mission));
   tn::planner::MissionCheckOptions check_opt;
@@ -204,6 +245,9 @@ int main(int argc, char** argv) {
   auto stop = tt::ShutdownFlag::install();
   if (!stop) return fail(1, stop.status());
   tn::daemon::install_stall_hook();
+  tn::log::info(
+      "tn-planner: debug stall hook: SIGUSR2 blocks the main loop, which feeds the watchdog, for "
+      "$TN_DEBUG_STALL_S s (default 3)");
   auto dp = tt::Participant::create(cfg->dds);
   if (!dp) return fail(2, dp.status());
 
@@ -289,7 +333,14 @@ int main(int argc, char** argv) {
   });
 
   std::atomic<int> exit_code{0};
+  PlanningProgress progress;
+  std::atomic<bool> worker_done{false};
+  std::atomic<std::uint64_t> hb_seq{0};  // heartbeats of this process (planning and main thread)
   std::thread worker([&] {
+    struct Done {  // set on every way out of the planning thread
+      std::atomic<bool>& flag;
+      ~Done() { flag = true; }
+    } done{worker_done};
     // Real-time priority for the planning thread; the Planner's search threads are created below,
     // from this thread, and inherit its policy (pthread's default PTHREAD_INHERIT_SCHED).
     if (cfg->realtime.enabled) {
@@ -306,11 +357,14 @@ int main(int argc, char** argv) {
       return;
     }
     tn::planner::PlannerNode& node = **node_or;
+    // The debug hook: a step that plans takes *plan_delay s longer (its start time is fixed from the
+    // step's `now`, as for any slow plan).
+    if (*plan_delay > 0) node.set_before_step([&](tn::TimeNs) { (void)(*stop)->wait_for(*plan_delay); });
     tn::log::info("tn-planner: published plan ids are ", plan_id_base(), " + the attempt number");
     std::optional<tn::planner::Mission> pending_mission = file_mission;
     tn_msgs::PlannerStatus status;
     tn_msgs::Heartbeat hb;
-    std::uint64_t hb_seq = 0, bad_maps = 0;
+    std::uint64_t bad_maps = 0;
     tn::TimeNs last_hb = 0;
     bool hb_once = false;
     std::uint64_t file_changes = 0, file_rejected = 0;
@@ -319,12 +373,17 @@ int main(int argc, char** argv) {
     else
       tn::log::info("tn-planner: pid ", ::getpid());
     const double period = 1.0 / cfg->loop_rate_hz;
-    tn::daemon::Watchdog watchdog;
+    if (*plan_delay > 0)
+      tn::log::warn("tn-planner: debug plan delay hook: $TN_DEBUG_PLAN_DELAY_S = ", *plan_delay,
+                    " s added to every planning step");
+    tn::log::info("tn-planner: a planning step's deadline is ", tn::ns_to_s(step_deadline_ns),
+                  " s (planner timeout + plan_deadline_margin); the main thread feeds the watchdog");
     tn::daemon::notify("READY=1");
     while (!(*stop)->wait_for(period)) {
-      // The planning loop is this daemon's main loop: the watchdog starves when it is stuck.
-      tn::daemon::maybe_stall("tn-planner");
-      watchdog.feed();
+      {
+        std::lock_guard<std::mutex> lock(progress.mu);
+        progress.loop_ns = steady_ns();
+      }
       if (!have_clock) continue;
       tn::TimeNs now = clock.now();
       tn::planner::PlannerNodeInputs in;
@@ -366,7 +425,31 @@ int main(int argc, char** argv) {
         bad_maps = slot.bad;
         if (!slot.last_error.empty()) node.note_error(slot.last_error);
       }
+      std::uint64_t step = 0;
+      {
+        std::lock_guard<std::mutex> lock(progress.mu);
+        progress.step_start_ns = steady_ns();
+        step = ++progress.step;
+      }
       tn::planner::PlannerNodeOutputs out = node.tick(std::move(in), now);
+      bool abandoned = false;
+      {
+        std::lock_guard<std::mutex> lock(progress.mu);
+        abandoned = progress.abandoned == step;
+        progress.step_start_ns = 0;
+        progress.loop_ns = steady_ns();
+      }
+      if (abandoned) {
+        // Past its deadline the main thread gave it up: nothing of it is published as a success.
+        tn::log::error("tn-planner: step ", step, " returned after it was abandoned",
+                       out.plan ? ": its plan is dropped, not published" : "");
+        out.plan.reset();
+        for (auto& st : out.status) {
+          st.state = tn::planner::NodeStatus::State::kFailed;
+          st.reason = tn::str("[abandoned] the step ran past its deadline (", tn::ns_to_s(step_deadline_ns), " s)",
+                              st.reason.empty() ? "" : "; ", st.reason);
+        }
+      }
       if (out.replaced_map) {
         std::lock_guard<std::mutex> lock(slot.mu);
         slot.spare = std::move(out.replaced_map);
@@ -409,7 +492,66 @@ int main(int argc, char** argv) {
     (void)pub_hb->wait_for_acknowledgments(0.5);
     tn::log::info("tn-planner: stopping after ", node.published(), " plans (", node.failures(), " failures)");
   });
-  while (!(*stop)->wait_for(0.1)) {
+
+  // The main loop: feeds the watchdog while the planning thread is healthy (see the top comment).
+  // While a step runs longer than the heartbeat period, the main loop sends the heartbeats (the
+  // tracker takes a silent planner for a dead one): RUNNING within the deadline, DEGRADED past it.
+  tn::daemon::Watchdog watchdog;
+  constexpr std::int64_t kLoopStallNs = 1'000'000'000;  // the planning loop outside a step
+  const std::int64_t hb_period_ns = tn::s_to_ns(cfg->heartbeat_period_s);
+  std::int64_t last_main_hb = 0;
+  tn_msgs::Heartbeat main_hb;
+  bool starving = false;
+  while (!(*stop)->wait_for(0.05)) {
+    tn::daemon::maybe_stall("tn-planner");
+    bool healthy = true;
+    std::string why, hb_detail;
+    {
+      std::lock_guard<std::mutex> lock(progress.mu);
+      const std::int64_t now = steady_ns();
+      if (progress.step_start_ns != 0) {
+        const std::int64_t ran = now - progress.step_start_ns;
+        if (ran >= hb_period_ns && now - last_main_hb >= hb_period_ns) {
+          last_main_hb = now;
+          hb_detail = tn::str("planning step ", progress.step, " running for ", tn::ns_to_s(ran), " s (deadline ",
+                              tn::ns_to_s(step_deadline_ns), " s)");
+        }
+        healthy = ran <= step_deadline_ns;
+        if (!healthy && progress.abandoned != progress.step) {
+          progress.abandoned = progress.step;
+          tn::log::error("tn-planner: planning step ", progress.step, " abandoned: running for ", tn::ns_to_s(ran),
+                         " s, past its deadline of ", tn::ns_to_s(step_deadline_ns),
+                         " s (planner timeout + plan_deadline_margin); its result will not be published and the "
+                         "watchdog is no longer fed");
+        }
+        if (!healthy) why = tn::str("step ", progress.step, " past its deadline");
+      } else if (now - progress.loop_ns > kLoopStallNs) {
+        healthy = false;
+        why = tn::str("the planning loop has not iterated for ", tn::ns_to_s(now - progress.loop_ns), " s");
+      }
+    }
+    if (!hb_detail.empty() && have_clock) {
+      tt::fill_node_heartbeat(clock.now(), "tn-planner",
+                              healthy ? tn_msgs::NODE_STATE_RUNNING : tn_msgs::NODE_STATE_DEGRADED, ++hb_seq,
+                              healthy ? hb_detail : hb_detail + ", abandoned past its deadline", main_hb);
+      (void)pub_hb->publish(main_hb);
+    }
+    if (healthy) {
+      if (starving) tn::log::info("tn-planner: the planning thread is healthy again: feeding the watchdog");
+      starving = false;
+      watchdog.feed();
+    } else if (!starving) {
+      starving = true;
+      tn::log::error("tn-planner: not feeding the watchdog: ", why);
+    }
+  }
+  // Shutdown: a running step is not waited for beyond 1 s (systemd's stop timeout is 10 s).
+  for (int i = 0; i < 100 && !worker_done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!worker_done) {
+    tn::log::warn("tn-planner: a planning step is still running at shutdown: exiting without it");
+    tn::daemon::notify("STOPPING=1");
+    std::fflush(nullptr);
+    std::_Exit(exit_code.load());
   }
   worker.join();
   mapper_thread.join();

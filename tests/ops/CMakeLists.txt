@@ -80,6 +80,18 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
                              TN_MAPPER="$<TARGET_FILE:tn-mapper>" TN_PLANNER="$<TARGET_FILE:tn-planner>"
                              TN_TRACKER="$<TARGET_FILE:tn-tracker>")
   set_tests_properties(test_ops_notify PROPERTIES RUN_SERIAL TRUE)
+
+  # tn-planner's watchdog while a (5 s, debug-delayed) plan runs; the test plays clock, odometry, map.
+  tn_add_gtest(test_ops_planner_watchdog
+    SOURCES test_planner_watchdog.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport
+    LABELS integration
+    TIMEOUT 180)
+  target_include_directories(test_ops_planner_watchdog PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                               ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(test_ops_planner_watchdog tn-planner)
+  target_compile_definitions(test_ops_planner_watchdog PRIVATE TN_PLANNER="$<TARGET_FILE:tn-planner>")
+  set_tests_properties(test_ops_planner_watchdog PROPERTIES RUN_SERIAL TRUE)
 endif()
 
 # docker/Dockerfile, checked statically (no Docker engine on these machines).

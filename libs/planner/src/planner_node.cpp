@@ -71,6 +71,7 @@ PlannerNodeOutputs PlannerNode::tick(PlannerNodeInputs in, TimeNs now) {
               " m/s: waiting for it to come to rest before the first plan");
   waiting_logged_ |= wait_for_rest;
   if (!wait_for_rest) {
+    if (before_step_ && rp_->due(now) != ReplanTrigger::kNone) before_step_(now);
     const RecedingOutcome o = rp_->step(now);
     if (o.attempted) {
       const TimeNs done = clock_.now();

@@ -14,6 +14,7 @@
 //   * a new mission replaces the running one; the goal-reached status goes out once per mission.
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -88,6 +89,10 @@ class PlannerNode {
   void set_extra_detail(std::string s) { extra_detail_ = std::move(s); }
   /// Records a rejected mission (e.g. a bad mission-file edit) for the heartbeat.
   void note_error(std::string s) { last_error_ = std::move(s); }
+  /// Called in tick() right before a planning step that is due (after the inputs were applied and
+  /// the step's time `now` was fixed): the daemon's debug hook that makes plans slow
+  /// ($TN_DEBUG_PLAN_DELAY_S). Empty: nothing.
+  void set_before_step(std::function<void(TimeNs now)> f) { before_step_ = std::move(f); }
 
  private:
   PlannerNode(const VehicleConfig& vehicle, std::unique_ptr<RecedingPlanner> rp, const Clock& clock,
@@ -105,6 +110,7 @@ class PlannerNode {
   std::uint64_t maps_ = 0, published_ = 0, failures_ = 0;
   double map_ms_ = 0, check_ms_ = 0;
   std::string last_error_, extra_detail_;
+  std::function<void(TimeNs)> before_step_;
 };
 
 }  // namespace tn::planner
