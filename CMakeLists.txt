@@ -37,8 +37,8 @@ if(TN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Libraries, in dependency order. Only libs/transport and idl/ may see Fast DDS.
-set(TN_LIBS core record map search corridor trajectory optim verify planner sim control transport)
+# Libraries, in dependency order. Only libs/transport and idl/ may see Fast DDS; only libs/mapio PCL.
+set(TN_LIBS core record map mapio search corridor trajectory optim verify planner sim control transport)
 # Developers may leave libraries out of a build (e.g. -DTN_EXCLUDE="sim;control") while they are
 # being written; the daemons and tests that need them are then skipped too.
 set(TN_EXCLUDE "" CACHE STRING "Libraries (and their tests) to leave out of this build")

@@ -36,8 +36,8 @@
 #include "tn/core/config.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
-#include "tn/map/pcd.hpp"
 #include "tn/map/world.hpp"
+#include "tn/mapio/pcd.hpp"
 #include "tn/planner/planner.hpp"
 #include "tn/planner/receding.hpp"
 #include "tn/trajectory/path_metrics.hpp"
@@ -375,7 +375,7 @@ Fluency fluency(const Record& rec, const std::string& world, const std::optional
     if (!options) return void(f.offline_note = options.status().message());
     std::string cloud_path = world;
     if (info && !info->cloud_path.empty() && fs::exists(info->cloud_path)) cloud_path = info->cloud_path;
-    auto cloud = tn::map::load_obstacles(cloud_path);
+    auto cloud = tn::mapio::load_obstacles(cloud_path);
     if (!cloud) return void(f.offline_note = cloud.status().message());
     tn::map::Aabb bounds;
     for (const auto& p : *cloud) bounds.extend(p);

@@ -12,7 +12,7 @@
 #include "tn/core/log.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
-#include "tn/map/pcd.hpp"
+#include "tn/mapio/pcd.hpp"
 #include "tn/planner/planner.hpp"
 #include "tn/trajectory/json.hpp"
 
@@ -102,7 +102,7 @@ int run_plan(int argc, char** argv) {
     options.method = *m;
   }
 
-  auto cloud = tn::map::load_obstacles(*map_path);
+  auto cloud = tn::mapio::load_obstacles(*map_path);
   if (!cloud) return bad(cloud.status().message());
   if (cloud->empty()) return bad(*map_path + ": no obstacle points");
   tn::map::Aabb bounds;

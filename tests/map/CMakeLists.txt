@@ -1,7 +1,10 @@
 tn_add_gtest(test_map_grid SOURCES test_grid.cpp DEPS tn::map LABELS unit)
 tn_add_gtest(test_map_mesh SOURCES test_mesh.cpp DEPS tn::map LABELS unit)
-tn_add_gtest(test_map_pcd SOURCES test_pcd.cpp DEPS tn::map LABELS unit)
-tn_add_gtest(test_map_world SOURCES test_world.cpp DEPS tn::map LABELS unit)
+# PCL's own writer as the reference for ours (tn::map::save_pcd).
+tn_add_gtest(test_map_pcd SOURCES test_pcd.cpp DEPS tn::map tn::mapio ${PCL_LIBRARIES} LABELS unit)
+target_include_directories(test_map_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(test_map_pcd PRIVATE ${PCL_DEFINITIONS})
+tn_add_gtest(test_map_world SOURCES test_world.cpp DEPS tn::map tn::mapio LABELS unit)
 tn_add_bench(bench_map SOURCES bench_map.cpp DEPS tn::map)
 tn_add_gtest(test_map_occupancy SOURCES test_map_occupancy.cpp DEPS tn::map tn::sim LABELS unit)
 target_include_directories(test_map_occupancy PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

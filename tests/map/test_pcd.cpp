@@ -1,5 +1,8 @@
-// PCD reading/writing through PCL, malformed files, NaN handling, load_obstacles dispatch.
+// PCD files: our writer (tn::map::save_pcd, no PCL) read back by PCL (tn::mapio::load_pcd), malformed
+// files, NaN handling, load_obstacles dispatch.
 #include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -10,9 +13,14 @@
 
 #include "tn/map/mesh.hpp"
 #include "tn/map/pcd.hpp"
+#include "tn/mapio/pcd.hpp"
 
 namespace tn::map {
 namespace {
+
+using mapio::load_obstacles;
+using mapio::load_pcd;
+using mapio::PcdLoadInfo;
 
 std::string tmp_path(const std::string& name) {
   const auto dir = std::filesystem::temp_directory_path() / ("tn_pcd_test_" + std::to_string(::getpid()));
@@ -35,6 +43,25 @@ PointCloud random_cloud(std::size_t n) {
     c.emplace_back(static_cast<double>(rng() % 100000) / 1000.0 - 50, static_cast<double>(rng() % 1000) / 64.0,
                    static_cast<double>(rng() % 1000) / 256.0);
   return c;
+}
+
+// Our writer (no PCL) writes byte for byte what PCL's PCDWriter writes for the same points.
+TEST(Pcd, OurWriterWritesWhatPclWrites) {
+  const PointCloud cloud = random_cloud(500);
+  pcl::PointCloud<pcl::PointXYZ> pc;
+  for (const auto& q : cloud)
+    pc.push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
+  pc.width = static_cast<std::uint32_t>(cloud.size());
+  pc.height = 1;
+  pc.is_dense = true;
+  pcl::PCDWriter writer;
+  const std::string ours = tmp_path("ours.pcd"), theirs = tmp_path("pcl.pcd");
+  ASSERT_TRUE(save_pcd(ours, cloud, /*binary=*/true).ok());
+  ASSERT_EQ(writer.writeBinary(theirs, pc), 0);
+  EXPECT_EQ(read_bytes(ours), read_bytes(theirs)) << "binary PCD differs from PCL's";
+  ASSERT_TRUE(save_pcd(ours, cloud, /*binary=*/false).ok());
+  ASSERT_EQ(writer.writeASCII(theirs, pc, 9), 0);
+  EXPECT_EQ(read_bytes(ours), read_bytes(theirs)) << "ASCII PCD differs from PCL's";
 }
 
 TEST(Pcd, BinaryAndAsciiRoundTrip) {

@@ -14,9 +14,14 @@
 #include "tn/map/dual_map.hpp"
 #include "tn/map/pcd.hpp"
 #include "tn/map/world.hpp"
+#include "tn/mapio/pcd.hpp"
 
 namespace tn::map {
 namespace {
+
+using mapio::load_obstacles;
+using mapio::load_pcd;
+using mapio::PcdLoadInfo;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 

@@ -62,6 +62,10 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/unit_security.sh ${PROJECT_SOURCE_DIR}/config/systemd 2.0)
   set_tests_properties(test_ops_unit_security PROPERTIES LABELS ops TIMEOUT 60 SKIP_RETURN_CODE 77)
 
+  # The daemons link no PCL/VTK/Boost (ldd), `tn` does (the control).
+  add_test(NAME test_ops_daemon_libs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon_libs.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+  set_tests_properties(test_ops_daemon_libs PROPERTIES LABELS ops TIMEOUT 60)
+
   # Syslog priority prefixes for journald when $JOURNAL_STREAM names stderr (a real tn-mapper).
   add_test(NAME test_ops_journal_priority
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/journal_priority.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
