@@ -3,6 +3,12 @@ cmake_minimum_required(VERSION 3.22)
 # PCL's io component pulls VTK, which looks for MPI::MPI_C: the C language must be enabled.
 project(threadneedle VERSION 0.1.0 LANGUAGES C CXX)
 
+# Installs go to absolute places on the target (/opt/threadneedle, /etc/threadneedle, /lib/systemd):
+# the prefix is "/" unless given (cmake/TnInstall.cmake).
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX / CACHE PATH "Install prefix" FORCE)
+endif()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -49,6 +55,7 @@ foreach(lib IN LISTS TN_LIBS)
 endforeach()
 add_subdirectory(idl)
 add_subdirectory(apps)
+include(TnInstall)  # install() rules and the Debian package (CPack)
 if(TN_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -66,6 +66,10 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
   add_test(NAME test_ops_daemon_libs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon_libs.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
   set_tests_properties(test_ops_daemon_libs PROPERTIES LABELS ops TIMEOUT 60)
 
+  # install() into a staging root and the Debian package (cpack, dpkg-deb --info/--contents).
+  add_test(NAME test_ops_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_ops_package PROPERTIES LABELS ops TIMEOUT 300 RUN_SERIAL TRUE)
+
   # Syslog priority prefixes for journald when $JOURNAL_STREAM names stderr (a real tn-mapper).
   add_test(NAME test_ops_journal_priority
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/journal_priority.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
