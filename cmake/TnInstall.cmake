@@ -1,10 +1,12 @@
 # Install rules and the Debian package (CPack DEB) of threadneedle.
 #
 # Layout (the systemd units in config/systemd/ use exactly these paths):
-#   /opt/threadneedle/bin/        tn, tn-driver, tn-mapper, tn-planner, tn-tracker
+#   /opt/threadneedle/bin/        tn, tn-driver, tn-mapper, tn-planner, tn-tracker, tn-make-certs
+#                                 (scripts/make_certs.sh: DDS Security credentials)
 #   /usr/bin/tn                   -> /opt/threadneedle/bin/tn
 #   /etc/threadneedle/            the configs (config/ of the repository: *.yaml, dds/, missions/;
-#                                 conffiles) and stack.env, the site overrides of all four units
+#                                 conffiles) and stack.env, the site overrides of all four units;
+#                                 dds/security/ is made by the postinst (tn-make-certs), not shipped
 #   /opt/threadneedle/config      -> /etc/threadneedle (the daemons run in /opt/threadneedle, so the
 #                                 configs' relative paths such as config/missions/maze3.yaml resolve,
 #                                 and the tools find config/dds/threadneedle.xml next to their binary)
@@ -22,6 +24,9 @@ foreach(t tn ${TN_PKG_DAEMONS})
     install(TARGETS ${t} RUNTIME DESTINATION opt/threadneedle/bin COMPONENT threadneedle)
   endif()
 endforeach()
+
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/make_certs.sh DESTINATION opt/threadneedle/bin RENAME tn-make-certs
+        COMPONENT threadneedle)
 
 # Symlinks, made in the build tree and installed as links.
 set(TN_PKG_LINKS ${CMAKE_BINARY_DIR}/pkg-links)
@@ -72,10 +77,10 @@ set(CPACK_DEBIAN_PACKAGE_MAINTAINER "threadneedle maintainers <maintainers@users
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 # Shared-library dependencies from dpkg-shlibdeps (libfastrtps2.9, libyaml-cpp0.7, libsystemd0, ...),
-# plus what the package runs without linking it: `fastdds shm clean` (the units' ExecStopPost) and
-# adduser (postinst).
+# plus what the package runs without linking it: `fastdds shm clean` (the units' ExecStopPost),
+# adduser (postinst) and openssl (tn-make-certs, run by the postinst).
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "fastdds-tools, adduser")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "fastdds-tools, adduser, openssl")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${CMAKE_BINARY_DIR}/pkg-control/conffiles ${CMAKE_BINARY_DIR}/pkg-control/postinst
                                        ${CMAKE_BINARY_DIR}/pkg-control/prerm ${CMAKE_BINARY_DIR}/pkg-control/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)

@@ -544,6 +544,7 @@ int run_fly(int argc, char** argv) {
   tt::ParticipantOptions po;
   po.domain_id = domain;
   po.name = "tn-fly";
+  po.identity = "tn-spy";  // DDS Security: it only watches the bus
   auto dp = tt::Participant::create(po);
   if (!dp) return bad(dp.status().message());
   Record rec;

@@ -144,6 +144,7 @@ int run_latency(int argc, char** argv) {
   po.domain_id = *domain;
   po.profile_file = profile;
   po.name = "tn-latency";
+  po.identity = "tn-driver";  // DDS Security: it plays the driver (odometry, IMU, clock)
   auto dp = tt::Participant::create(po);
   if (!dp) return bad(dp.status().message());
   auto clock_pub = tt::Publisher<tn_msgs::SimClock>::create(*dp, tt::topics::kClock);

@@ -86,6 +86,7 @@ int send(const tn::cli::Args& args, const tn::planner::Mission& mission) {
   if (!domain) return bad_input(domain.status());
   po.domain_id = *domain;
   po.name = "tn-mission";
+  po.identity = "tn-gcs";  // DDS Security: the ground station, which may publish tn/mission
 
   const tn_msgs::Mission msg = to_msg(mission, tn::SystemClock().now());
   if (auto s = tt::validate(msg); !s.ok()) return bad_input(s);

@@ -281,6 +281,7 @@ int run_capture(const tn::cli::Args& args, const std::string& path) {
   so.participant.profile_file = args.get("profile");
   so.participant.domain_id = *domain;
   so.participant.name = "tn-record";
+  so.participant.identity = "tn-spy";  // DDS Security: it only reads
   auto s = spy::Spy::create(so);
   if (!s) return bad_input("", s.status());
 

@@ -113,6 +113,7 @@ int run_replay(int argc, char** argv) {
   po.profile_file = args->get("profile");
   po.domain_id = *domain;
   po.name = "tn-replay";
+  po.identity = "tn-driver";  // DDS Security: it plays the driver's topics
   auto dp = tt::Participant::create(po);
   if (!dp) return bad_input(dp.status());
 

@@ -89,6 +89,22 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
                              TN_TRACKER="$<TARGET_FILE:tn-tracker>")
   set_tests_properties(test_ops_notify PROPERTIES RUN_SERIAL TRUE)
 
+  # DDS Security: real daemons with scripts/make_certs.sh credentials against sec_probe attackers,
+  # the spy identity, a secure tn fly.
+  tn_add_executable(ops_sec_probe SOURCES sec_probe.cpp DEPS tn::transport)
+  tn_add_gtest(test_ops_dds_security
+    SOURCES test_dds_security.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport
+    LABELS integration
+    TIMEOUT 400)
+  target_include_directories(test_ops_dds_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                           ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(test_ops_dds_security tn tn-driver tn-mapper tn-planner tn-tracker ops_sec_probe)
+  target_compile_definitions(test_ops_dds_security PRIVATE TN_TOOL="$<TARGET_FILE:tn>" TN_DRIVER="$<TARGET_FILE:tn-driver>"
+                             TN_PLANNER="$<TARGET_FILE:tn-planner>" TN_TRACKER="$<TARGET_FILE:tn-tracker>"
+                             TN_SEC_PROBE="$<TARGET_FILE:ops_sec_probe>")
+  set_tests_properties(test_ops_dds_security PROPERTIES RUN_SERIAL TRUE)
+
   # tn-planner's watchdog while a (5 s, debug-delayed) plan runs; the test plays clock, odometry, map.
   tn_add_gtest(test_ops_planner_watchdog
     SOURCES test_planner_watchdog.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp

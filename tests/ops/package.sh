@@ -23,10 +23,10 @@ daemons=(tn-driver tn-mapper tn-planner tn-tracker)
 # ---- 1. staging root
 stage=$tmp/stage
 DESTDIR=$stage cmake --install "$build" --prefix / >"$tmp/install.log" 2>&1 || { cat "$tmp/install.log"; exit 1; }
-for b in tn "${daemons[@]}"; do
+for b in tn "${daemons[@]}" tn-make-certs; do
   [ -x "$stage/opt/threadneedle/bin/$b" ] || err "staged /opt/threadneedle/bin/$b missing or not executable"
 done
-extra=$(cd "$stage/opt/threadneedle/bin" && ls | grep -vxE 'tn|tn-driver|tn-mapper|tn-planner|tn-tracker' || true)
+extra=$(cd "$stage/opt/threadneedle/bin" && ls | grep -vxE 'tn|tn-driver|tn-mapper|tn-planner|tn-tracker|tn-make-certs' || true)
 [ -z "$extra" ] && true || err "unexpected files in /opt/threadneedle/bin: $extra"
 [ "$(readlink "$stage/usr/bin/tn")" = "../../opt/threadneedle/bin/tn" ] || err "/usr/bin/tn is not a link to /opt/threadneedle/bin/tn"
 [ "$(readlink "$stage/opt/threadneedle/config")" = "/etc/threadneedle" ] || err "/opt/threadneedle/config is not a link to /etc/threadneedle"
@@ -68,7 +68,7 @@ field() { dpkg-deb --field "$deb" "$1"; }
 [ "$(field Architecture)" = "$(dpkg --print-architecture)" ] || err "Architecture: $(field Architecture)"
 [ -n "$(field Maintainer)" ] || err "no Maintainer"
 deps=$(field Depends)
-for want in libfastrtps2.9 libfastcdr1 libyaml-cpp0.7 libsystemd0 fastdds-tools adduser libc6; do
+for want in libfastrtps2.9 libfastcdr1 libyaml-cpp0.7 libsystemd0 fastdds-tools adduser openssl libc6; do
   grep -Eq "(^|, )$want( |,|$)" <<<"$deps" || err "Depends lacks $want: $deps"
 done
 for m in conffiles postinst prerm postrm md5sums; do grep -Eq " $m " <<<"$info" || err "control archive lacks $m"; done
@@ -77,6 +77,13 @@ for c in /etc/threadneedle/vehicle.yaml /etc/threadneedle/dds/threadneedle.xml /
   grep -qx "$c" "$tmp/conffiles" || err "$c is not a conffile"
 done
 [ -x "$tmp/postinst" ] && grep -q 'adduser --system' "$tmp/postinst" || err "postinst does not create the threadneedle user"
+grep -q 'tn-make-certs' "$tmp/postinst" || err "postinst does not make the DDS Security credentials"
+for m in postinst; do sh -n "$tmp/$m" || err "$m does not parse"; done
+# The packaged credentials tool makes credentials that verify (what the postinst runs).
+"$stage/opt/threadneedle/bin/tn-make-certs" "$tmp/creds" >/dev/null || err "tn-make-certs failed"
+for f in ca.pem governance.smime tn-planner.pem tn-planner.key tn-planner.permissions.smime tn-spy.pem; do
+  [ -s "$tmp/creds/$f" ] || err "tn-make-certs made no $f"
+done
 # Contents: exactly the staged tree, all root-owned.
 contents=$(dpkg-deb --contents "$deb")
 owners=$(awk '{print $2}' <<<"$contents" | sort -u)

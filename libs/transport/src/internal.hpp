@@ -2,6 +2,7 @@
 // Shared between the transport sources: the participant's DDS entities.
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
@@ -33,6 +34,13 @@ struct Participant::Impl {
   /// against kTopics and resolves the QoS class.
   Expected<eprosima::fastdds::dds::Topic*> topic(const detail::EndpointSpec& spec, QosClass* qos_out);
 };
+
+/// DDS Security: when `qos` (from the profile file `profile_file`) enables the builtin plugins,
+/// resolves its relative file: URIs against the security directory and adds the identity's
+/// certificate, key and permissions (ParticipantOptions::identity); checks every file. Sets
+/// `*identity_out` to the identity used ("" when the profile has no security).
+Status apply_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& profile_file,
+                      const ParticipantOptions& options, std::string* identity_out = nullptr);
 
 /// "text (return code N)" for a Fast DDS ReturnCode_t value.
 std::string return_code_text(int code);

@@ -5,11 +5,13 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/topic/qos/TopicQos.hpp>
 #include <filesystem>
@@ -96,6 +98,72 @@ Expected<int> resolve_domain_id(int requested, const std::string& profile_file) 
     if (*from_profile) return **from_profile;
   }
   return kDefaultDomainId;
+}
+
+Status apply_security(dds::DomainParticipantQos& qos, const std::string& profile_file,
+                      const ParticipantOptions& options, std::string* identity_out) {
+  namespace fs = std::filesystem;
+  if (identity_out) identity_out->clear();
+  auto& props = qos.properties().properties();
+  const bool secure = std::any_of(props.begin(), props.end(), [](const auto& p) {
+    return p.name() == "dds.sec.auth.plugin" || p.name() == "dds.sec.access.plugin" ||
+           p.name() == "dds.sec.crypto.plugin";
+  });
+  if (!secure) return Status::Ok();
+  std::string identity;
+  if (const char* env = std::getenv(kIdentityEnv); env && *env)
+    identity = env;
+  else if (!options.identity.empty())
+    identity = options.identity;
+  else
+    identity = options.name;
+  if (identity.empty() || identity.find_first_of("/\\") != std::string::npos || identity[0] == '.')
+    return InvalidArgument("DDS profile file '", profile_file, "' enables DDS Security, but the identity '", identity,
+                           "' is not a name (set $", kIdentityEnv, ")");
+  std::error_code ec;
+  fs::path dir;
+  if (const char* env = std::getenv(kSecurityDirEnv); env && *env)
+    dir = env;
+  else
+    dir = fs::path(profile_file).parent_path() / "security";
+  dir = fs::absolute(dir, ec);
+  const std::string hint =
+      str(" (DDS Security of profile '", profile_file, "', identity '", identity,
+          "'; credentials from scripts/make_certs.sh ", dir.string(), ", or set $", kSecurityDirEnv, ")");
+  auto check = [&](const fs::path& f, const std::string& what) -> Status {
+    std::ifstream in(f);
+    if (!fs::is_regular_file(f, ec))
+      return Error(ErrorCode::kNotFound, what, " '", f.string(), "' does not exist", hint);
+    if (!in) return Error(ErrorCode::kIo, what, " '", f.string(), "' is not readable by this user", hint);
+    return Status::Ok();
+  };
+  for (auto& p : props) {
+    const std::string& v = p.value();
+    // Fast DDS's URIs are file://PATH; a relative PATH is relative to the security directory.
+    if (v.rfind("file://", 0) != 0) continue;
+    fs::path f = v.substr(7);
+    if (f.is_relative()) f = dir / f;
+    TN_RETURN_IF_ERROR(check(f, p.name()));
+    p.value() = "file://" + f.string();
+  }
+  const fs::path cert = dir / (identity + ".pem"), key = dir / (identity + ".key"),
+                 perm = dir / (identity + ".permissions.smime");
+  TN_RETURN_IF_ERROR(check(cert, "identity certificate"));
+  TN_RETURN_IF_ERROR(check(key, "private key"));
+  TN_RETURN_IF_ERROR(check(perm, "permissions"));
+  auto set = [&](const std::string& name, const std::string& value) {
+    for (auto& p : props)
+      if (p.name() == name) {
+        p.value() = value;
+        return;
+      }
+    qos.properties().properties().emplace_back(name, value);
+  };
+  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + cert.string());
+  set("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + key.string());
+  set("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + perm.string());
+  if (identity_out) *identity_out = identity;
+  return Status::Ok();
 }
 
 Expected<std::string> resolve_profile_file(const std::string& requested) {
@@ -341,6 +409,8 @@ Expected<Participant> Participant::create(const ParticipantOptions& options) {
     return Error(ErrorCode::kNotFound, "DDS profile file '", *file, "': participant profile '", kParticipantProfile,
                  "' unusable: ", return_code_text(rc()));
   if (!options.name.empty()) qos.name(options.name);
+  std::string identity;
+  TN_RETURN_IF_ERROR(apply_security(qos, *file, options, &identity));
   // $TN_DDS_PARTICIPANT_ID: a fixed participant id (its ports) instead of the first free one. `tn fly`
   // gives a restarted daemon a fresh one, so it does not reuse the shared-memory ports of the
   // instance that was killed (peers keep those marked as dead for a while).
@@ -356,9 +426,12 @@ Expected<Participant> Participant::create(const ParticipantOptions& options) {
   impl->domain_id = *domain;
   impl->profile_file = *file;
   impl->participant = factory->create_participant(static_cast<dds::DomainId_t>(*domain), qos);
-  if (impl->participant == nullptr)
+  if (impl->participant == nullptr) {
+    eprosima::fastdds::dds::Log::Flush();  // Fast DDS logs asynchronously: its reason first
     return Error(ErrorCode::kFailed, "creating the DDS participant (domain ", *domain, ", profile file '", *file,
+                 identity.empty() ? "" : "', DDS Security identity '", identity,
                  "') failed; see the Fast DDS log above");
+  }
   impl->publisher = impl->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   impl->subscriber = impl->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (impl->publisher == nullptr || impl->subscriber == nullptr)

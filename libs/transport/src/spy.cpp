@@ -22,6 +22,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -656,6 +657,12 @@ Expected<std::unique_ptr<Spy>> Spy::create(const SpyOptions& options) {
     return Error(ErrorCode::kNotFound, "DDS profile file '", *file, "': participant profile '", kParticipantProfile,
                  "' unusable");
   qos.name(options.participant.name.empty() ? "tn-spy" : options.participant.name);
+  {
+    // DDS Security: the spy presents the read-only ground-station identity unless told otherwise.
+    ParticipantOptions po = options.participant;
+    if (po.identity.empty()) po.identity = "tn-spy";
+    TN_RETURN_IF_ERROR(apply_security(qos, *file, po));
+  }
   if (const char* servers = std::getenv("ROS_DISCOVERY_SERVER"); servers != nullptr && *servers != '\0') {
     auto& disc = qos.wire_protocol().builtin.discovery_config;
     eprosima::fastdds::rtps::RemoteServerList_t list;
@@ -677,9 +684,11 @@ Expected<std::unique_ptr<Spy>> Spy::create(const SpyOptions& options) {
   mask >> dds::StatusMask::data_on_readers();
   mask >> dds::StatusMask::data_available();
   impl->participant = factory->create_participant(static_cast<dds::DomainId_t>(*domain), qos, impl.get(), mask);
-  if (impl->participant == nullptr)
+  if (impl->participant == nullptr) {
+    eprosima::fastdds::dds::Log::Flush();  // Fast DDS logs asynchronously: its reason first
     return Error(ErrorCode::kFailed, "creating the spy's DDS participant (domain ", *domain, ", profile file '", *file,
                  "') failed; see the Fast DDS log above");
+  }
   {
     std::lock_guard<std::mutex> lock(impl->mu);
     impl->own_prefix = prefix_text(impl->participant->guid().guidPrefix);

@@ -31,6 +31,10 @@ inline constexpr const char* kDomainEnv = "TN_DDS_DOMAIN";    ///< Domain id ove
 inline constexpr const char* kProfileEnv = "TN_DDS_PROFILE";  ///< Profile file override.
 inline constexpr const char* kDefaultProfileFile = "config/dds/threadneedle.xml";
 inline constexpr const char* kShmProfileFile = "config/dds/threadneedle-shm.xml";
+/// The production profile with DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC).
+inline constexpr const char* kSecureProfileFile = "config/dds/threadneedle-secure.xml";
+inline constexpr const char* kSecurityDirEnv = "TN_DDS_SECURITY_DIR";  ///< Credentials directory.
+inline constexpr const char* kIdentityEnv = "TN_DDS_IDENTITY";         ///< Identity override.
 
 struct ParticipantOptions {
   /// DDS domain id, [0, 232]; -1: $TN_DDS_DOMAIN if set, else the `<domainId>` of the profile
@@ -43,6 +47,13 @@ struct ParticipantOptions {
   std::string profile_file;
   /// Participant name shown by discovery tools ("" keeps the profile's name).
   std::string name;
+  /// DDS Security, used only when the profile's participant enables the builtin plugins
+  /// (config/dds/threadneedle-secure.xml): the identity whose <id>.pem, <id>.key and
+  /// <id>.permissions.smime (scripts/make_certs.sh) the participant presents. "": $TN_DDS_IDENTITY,
+  /// else `name`. The files are in $TN_DDS_SECURITY_DIR, else security/ next to the profile file;
+  /// the profile's relative file:// URIs (CA, governance) resolve there too. A missing or unreadable
+  /// file is an error naming it (Fast DDS alone fails participant creation with a log line).
+  std::string identity;
 
   /// YAML keys: domain_id (int, [-1, 232]), profile_file (string), name (string).
   Status load(const ConfigNode& node);
