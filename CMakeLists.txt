@@ -3,6 +3,12 @@ cmake_minimum_required(VERSION 3.22)
 # PCL's io component pulls VTK, which looks for MPI::MPI_C: the C language must be enabled.
 project(threadneedle VERSION 0.1.0 LANGUAGES C CXX)
 
+# Installs go to absolute places on the target (/opt/threadneedle, /etc/threadneedle, /lib/systemd):
+# the prefix is "/" unless given (cmake/TnInstall.cmake).
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX / CACHE PATH "Install prefix" FORCE)
+endif()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -37,8 +43,8 @@ if(TN_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# Libraries, in dependency order. Only libs/transport and idl/ may see Fast DDS.
-set(TN_LIBS core record map search corridor trajectory optim verify planner sim control transport)
+# Libraries, in dependency order. Only libs/transport and idl/ may see Fast DDS; only libs/mapio PCL.
+set(TN_LIBS core record map mapio search corridor trajectory optim verify planner sim control transport)
 # Developers may leave libraries out of a build (e.g. -DTN_EXCLUDE="sim;control") while they are
 # being written; the daemons and tests that need them are then skipped too.
 set(TN_EXCLUDE "" CACHE STRING "Libraries (and their tests) to leave out of this build")
@@ -49,6 +55,7 @@ foreach(lib IN LISTS TN_LIBS)
 endforeach()
 add_subdirectory(idl)
 add_subdirectory(apps)
+include(TnInstall)  # install() rules and the Debian package (CPack)
 if(TN_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -38,6 +38,7 @@
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/log.hpp"
+#include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/mesh.hpp"
@@ -58,7 +59,7 @@ using SteadyTime = std::chrono::steady_clock::time_point;
 constexpr const char* kNode = "tn-driver";
 
 int fail(int code, const tn::Status& s) {
-  std::fprintf(stderr, "tn-driver: %s\n", s.message().c_str());
+  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-driver: ", s.message()));  // <3> under journald
   return code;
 }
 
@@ -70,7 +71,7 @@ void usage(FILE* out) {
                "  --start x,y,z         start position [m] (overrides start.position)\n"
                "  --rate-factor F       sim seconds per wall second, (0, 10] (overrides rate_factor)\n"
                "  --profile FILE.xml    DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
-               "  --domain N            DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+               "  --domain N            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
                "  --log-level L         debug|info|warn|error (info)\n"
                "  --replay FILE.mcap    backend replay of this recording (overrides backend and replay.file)\n"
                "Recording: `tn record FILE.mcap` (every topic on the bus) or `tn fly --record FILE.mcap`.\n");

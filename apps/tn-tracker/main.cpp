@@ -43,6 +43,7 @@
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/log.hpp"
+#include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/transport/participant.hpp"
@@ -60,7 +61,7 @@ namespace tc = tn::control;
 constexpr const char* kNode = "tn-tracker";
 
 int fail(int code, const tn::Status& s) {
-  std::fprintf(stderr, "tn-tracker: %s\n", s.message().c_str());
+  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-tracker: ", s.message()));  // <3> under journald
   return code;
 }
 
@@ -69,7 +70,7 @@ void usage(FILE* out) {
                "usage: tn-tracker --config config/tracker.yaml [options]\n"
                "  --vehicle FILE.yaml   vehicle (default $TN_VEHICLE or config/vehicle.yaml)\n"
                "  --profile FILE.xml    DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
-               "  --domain N            DDS domain (default $TN_DDS_DOMAIN or 0)\n"
+               "  --domain N            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
                "  --log-level L         debug|info|warn|error (info)\n");
 }
 

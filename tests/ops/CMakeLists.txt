@@ -56,6 +56,24 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_units.sh ${PROJECT_SOURCE_DIR}/config/systemd
                    ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
   set_tests_properties(test_ops_systemd_units PROPERTIES LABELS ops TIMEOUT 60)
+  # Their sandbox: `systemd-analyze security --offline=true` exposure <= 2.0 per service, real time
+  # and Fast DDS shared memory kept (skipped, exit 77, only without systemd-analyze).
+  add_test(NAME test_ops_unit_security
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/unit_security.sh ${PROJECT_SOURCE_DIR}/config/systemd 2.0)
+  set_tests_properties(test_ops_unit_security PROPERTIES LABELS ops TIMEOUT 60 SKIP_RETURN_CODE 77)
+
+  # The daemons link no PCL/VTK/Boost (ldd), `tn` does (the control).
+  add_test(NAME test_ops_daemon_libs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon_libs.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+  set_tests_properties(test_ops_daemon_libs PROPERTIES LABELS ops TIMEOUT 60)
+
+  # install() into a staging root and the Debian package (cpack, dpkg-deb --info/--contents).
+  add_test(NAME test_ops_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_ops_package PROPERTIES LABELS ops TIMEOUT 300 RUN_SERIAL TRUE)
+
+  # Syslog priority prefixes for journald when $JOURNAL_STREAM names stderr (a real tn-mapper).
+  add_test(NAME test_ops_journal_priority
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/journal_priority.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(test_ops_journal_priority PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
 
   # sd_notify READY / WATCHDOG (and the SIGUSR2 stall) against a NOTIFY_SOCKET the test owns.
   tn_add_gtest(test_ops_notify
@@ -70,6 +88,34 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
                              TN_MAPPER="$<TARGET_FILE:tn-mapper>" TN_PLANNER="$<TARGET_FILE:tn-planner>"
                              TN_TRACKER="$<TARGET_FILE:tn-tracker>")
   set_tests_properties(test_ops_notify PROPERTIES RUN_SERIAL TRUE)
+
+  # DDS Security: real daemons with scripts/make_certs.sh credentials against sec_probe attackers,
+  # the spy identity, a secure tn fly.
+  tn_add_executable(ops_sec_probe SOURCES sec_probe.cpp DEPS tn::transport)
+  tn_add_gtest(test_ops_dds_security
+    SOURCES test_dds_security.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport
+    LABELS integration
+    TIMEOUT 400)
+  target_include_directories(test_ops_dds_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                           ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(test_ops_dds_security tn tn-driver tn-mapper tn-planner tn-tracker ops_sec_probe)
+  target_compile_definitions(test_ops_dds_security PRIVATE TN_TOOL="$<TARGET_FILE:tn>" TN_DRIVER="$<TARGET_FILE:tn-driver>"
+                             TN_PLANNER="$<TARGET_FILE:tn-planner>" TN_TRACKER="$<TARGET_FILE:tn-tracker>"
+                             TN_SEC_PROBE="$<TARGET_FILE:ops_sec_probe>")
+  set_tests_properties(test_ops_dds_security PROPERTIES RUN_SERIAL TRUE)
+
+  # tn-planner's watchdog while a (5 s, debug-delayed) plan runs; the test plays clock, odometry, map.
+  tn_add_gtest(test_ops_planner_watchdog
+    SOURCES test_planner_watchdog.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport
+    LABELS integration
+    TIMEOUT 180)
+  target_include_directories(test_ops_planner_watchdog PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
+                                                               ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(test_ops_planner_watchdog tn-planner)
+  target_compile_definitions(test_ops_planner_watchdog PRIVATE TN_PLANNER="$<TARGET_FILE:tn-planner>")
+  set_tests_properties(test_ops_planner_watchdog PROPERTIES RUN_SERIAL TRUE)
 endif()
 
 # docker/Dockerfile, checked statically (no Docker engine on these machines).

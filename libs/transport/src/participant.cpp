@@ -5,11 +5,13 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/dds/topic/qos/TopicQos.hpp>
 #include <filesystem>
@@ -73,7 +75,7 @@ Status ParticipantOptions::load(const ConfigNode& node) {
   return Status::Ok();
 }
 
-Expected<int> resolve_domain_id(int requested) {
+Expected<int> resolve_domain_id(int requested, const std::string& profile_file) {
   if (requested >= 0) {
     if (requested > kMaxDomainId)
       return InvalidArgument("DDS domain id ", requested, " is outside [0, ", kMaxDomainId, "]");
@@ -82,13 +84,86 @@ Expected<int> resolve_domain_id(int requested) {
   if (requested != -1)
     return InvalidArgument("DDS domain id ", requested, " is outside [0, ", kMaxDomainId, "] (or -1)");
   const char* env = std::getenv(kDomainEnv);
-  if (env == nullptr || *env == '\0') return 0;
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(env, &end, 10);
-  if (errno != 0 || end == env || *end != '\0' || v < 0 || v > kMaxDomainId)
-    return InvalidArgument("$", kDomainEnv, " = '", env, "' is not a DDS domain id in [0, ", kMaxDomainId, "]");
-  return static_cast<int>(v);
+  if (env != nullptr && *env != '\0') {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(env, &end, 10);
+    if (errno != 0 || end == env || *end != '\0' || v < 0 || v > kMaxDomainId)
+      return InvalidArgument("$", kDomainEnv, " = '", env, "' is not a DDS domain id in [0, ", kMaxDomainId, "]");
+    return static_cast<int>(v);
+  }
+  if (!profile_file.empty()) {
+    auto from_profile = profile_domain_id(profile_file);
+    if (!from_profile) return from_profile.status();
+    if (*from_profile) return **from_profile;
+  }
+  return kDefaultDomainId;
+}
+
+Status apply_security(dds::DomainParticipantQos& qos, const std::string& profile_file,
+                      const ParticipantOptions& options, std::string* identity_out) {
+  namespace fs = std::filesystem;
+  if (identity_out) identity_out->clear();
+  auto& props = qos.properties().properties();
+  const bool secure = std::any_of(props.begin(), props.end(), [](const auto& p) {
+    return p.name() == "dds.sec.auth.plugin" || p.name() == "dds.sec.access.plugin" ||
+           p.name() == "dds.sec.crypto.plugin";
+  });
+  if (!secure) return Status::Ok();
+  std::string identity;
+  if (const char* env = std::getenv(kIdentityEnv); env && *env)
+    identity = env;
+  else if (!options.identity.empty())
+    identity = options.identity;
+  else
+    identity = options.name;
+  if (identity.empty() || identity.find_first_of("/\\") != std::string::npos || identity[0] == '.')
+    return InvalidArgument("DDS profile file '", profile_file, "' enables DDS Security, but the identity '", identity,
+                           "' is not a name (set $", kIdentityEnv, ")");
+  std::error_code ec;
+  fs::path dir;
+  if (const char* env = std::getenv(kSecurityDirEnv); env && *env)
+    dir = env;
+  else
+    dir = fs::path(profile_file).parent_path() / "security";
+  dir = fs::absolute(dir, ec);
+  const std::string hint =
+      str(" (DDS Security of profile '", profile_file, "', identity '", identity,
+          "'; credentials from scripts/make_certs.sh ", dir.string(), ", or set $", kSecurityDirEnv, ")");
+  auto check = [&](const fs::path& f, const std::string& what) -> Status {
+    std::ifstream in(f);
+    if (!fs::is_regular_file(f, ec))
+      return Error(ErrorCode::kNotFound, what, " '", f.string(), "' does not exist", hint);
+    if (!in) return Error(ErrorCode::kIo, what, " '", f.string(), "' is not readable by this user", hint);
+    return Status::Ok();
+  };
+  for (auto& p : props) {
+    const std::string& v = p.value();
+    // Fast DDS's URIs are file://PATH; a relative PATH is relative to the security directory.
+    if (v.rfind("file://", 0) != 0) continue;
+    fs::path f = v.substr(7);
+    if (f.is_relative()) f = dir / f;
+    TN_RETURN_IF_ERROR(check(f, p.name()));
+    p.value() = "file://" + f.string();
+  }
+  const fs::path cert = dir / (identity + ".pem"), key = dir / (identity + ".key"),
+                 perm = dir / (identity + ".permissions.smime");
+  TN_RETURN_IF_ERROR(check(cert, "identity certificate"));
+  TN_RETURN_IF_ERROR(check(key, "private key"));
+  TN_RETURN_IF_ERROR(check(perm, "permissions"));
+  auto set = [&](const std::string& name, const std::string& value) {
+    for (auto& p : props)
+      if (p.name() == name) {
+        p.value() = value;
+        return;
+      }
+    qos.properties().properties().emplace_back(name, value);
+  };
+  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + cert.string());
+  set("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + key.string());
+  set("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + perm.string());
+  if (identity_out) *identity_out = identity;
+  return Status::Ok();
 }
 
 Expected<std::string> resolve_profile_file(const std::string& requested) {
@@ -209,6 +284,38 @@ Status load_profile_file(const std::string& path) {
   return result;
 }
 
+Expected<std::optional<int>> profile_domain_id(const std::string& path) {
+  std::error_code ec;
+  std::string key = std::filesystem::weakly_canonical(path, ec).string();
+  if (ec) key = path;
+  {
+    std::lock_guard<std::mutex> lock(g_profiles_mu);
+    auto it = g_profile_results.find(key);
+    if (it == g_profile_results.end() || !it->second.ok())
+      return Error(ErrorCode::kInternal, "DDS profile file '", path, "' is not loaded");
+  }
+  // Only the participant profile's own element counts: the text from its profile_name to its
+  // closing tag (Fast DDS fills domainId = 0 for a profile that sets none).
+  std::ifstream in(path);
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  const std::size_t name_at = text.find(str("\"", kParticipantProfile, "\""));
+  if (name_at == std::string::npos) return std::optional<int>{};
+  const std::size_t end_at = text.find("</participant>", name_at);
+  const std::size_t dom_at = text.find("<domainId>", name_at);
+  if (dom_at == std::string::npos || (end_at != std::string::npos && dom_at > end_at)) return std::optional<int>{};
+  eprosima::fastrtps::ParticipantAttributes pa;
+  if (xml::XMLProfileManager::fillParticipantAttributes(std::string(kParticipantProfile), pa, false) !=
+      xml::XMLP_ret::XML_OK)
+    return Error(ErrorCode::kNotFound, "DDS profile file '", path, "' lacks the participant profile '",
+                 kParticipantProfile, "'");
+  if (pa.domainId > static_cast<std::uint32_t>(kMaxDomainId))
+    return InvalidArgument("DDS profile file '", path, "': participant profile '", kParticipantProfile, "' <domainId> ",
+                           pa.domainId, " is outside [0, ", kMaxDomainId, "]");
+  return std::optional<int>{static_cast<int>(pa.domainId)};
+}
+
 namespace {
 
 QosSummary summarize(const eprosima::fastrtps::TopicAttributes& topic, bool reliable, bool transient_local) {
@@ -288,11 +395,11 @@ Expected<dds::Topic*> Participant::Impl::topic(const detail::EndpointSpec& spec,
 }
 
 Expected<Participant> Participant::create(const ParticipantOptions& options) {
-  auto domain = resolve_domain_id(options.domain_id);
-  if (!domain) return domain.status();
   auto file = resolve_profile_file(options.profile_file);
   if (!file) return file.status();
   TN_RETURN_IF_ERROR(load_profile_file(*file));
+  auto domain = resolve_domain_id(options.domain_id, *file);
+  if (!domain) return domain.status();
   register_type_objects();
 
   auto* factory = dds::DomainParticipantFactory::get_instance();
@@ -302,6 +409,8 @@ Expected<Participant> Participant::create(const ParticipantOptions& options) {
     return Error(ErrorCode::kNotFound, "DDS profile file '", *file, "': participant profile '", kParticipantProfile,
                  "' unusable: ", return_code_text(rc()));
   if (!options.name.empty()) qos.name(options.name);
+  std::string identity;
+  TN_RETURN_IF_ERROR(apply_security(qos, *file, options, &identity));
   // $TN_DDS_PARTICIPANT_ID: a fixed participant id (its ports) instead of the first free one. `tn fly`
   // gives a restarted daemon a fresh one, so it does not reuse the shared-memory ports of the
   // instance that was killed (peers keep those marked as dead for a while).
@@ -317,9 +426,12 @@ Expected<Participant> Participant::create(const ParticipantOptions& options) {
   impl->domain_id = *domain;
   impl->profile_file = *file;
   impl->participant = factory->create_participant(static_cast<dds::DomainId_t>(*domain), qos);
-  if (impl->participant == nullptr)
+  if (impl->participant == nullptr) {
+    eprosima::fastdds::dds::Log::Flush();  // Fast DDS logs asynchronously: its reason first
     return Error(ErrorCode::kFailed, "creating the DDS participant (domain ", *domain, ", profile file '", *file,
+                 identity.empty() ? "" : "', DDS Security identity '", identity,
                  "') failed; see the Fast DDS log above");
+  }
   impl->publisher = impl->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   impl->subscriber = impl->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (impl->publisher == nullptr || impl->subscriber == nullptr)
