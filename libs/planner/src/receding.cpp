@@ -106,6 +106,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("gap_beyond_wall", gap_beyond_wall));
   TN_RETURN_IF_ERROR(n.get("gap_before_goal", gap_before_goal));
   TN_RETURN_IF_ERROR(n.get("pass_on_arrival", pass_on_arrival));
+  TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("safe_stop", safe_stop));
@@ -908,6 +909,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     const bool resting = at_rest && committed_finished(now);
     if (behind > 0.3) {
       log::info("receding: recovery done: through the gap at (", gp.axis.center.transpose(), ")");
+      passed_gap_ = PassedGap{gp.axis, now};
       gap_pass_.reset();
     } else if (gp.stage == 0) {
       // There (at rest; with pass_on_arrival already on the last 0.3 m below 1 m/s, coming to it
@@ -1095,6 +1097,17 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       return fail(str("the plan loops: its path turns ", turning * 180.0 / M_PI, " deg within ", opt_.loop_window_m,
                       " m (at most ", opt_.max_turning_deg, ")"));
     }
+  }
+  // Right after a gap pass, no plan back through that gap (the space behind the wall is still being
+  // mapped: a plan around through the front and the same gap again flew 5 s more, gaps9700); the
+  // next scans show the way on.
+  if (out.recovery.empty() && passed_gap_ && opt_.no_return_s > 0 &&
+      ns_to_s(now - passed_gap_->since) < opt_.no_return_s) {
+    for (const Eigen::Vector3d& q : traj::resample_by_length(out.result.traj, 0.05))
+      if ((q - passed_gap_->axis.center).dot(passed_gap_->axis.normal) < -0.2)
+        return fail(
+            str("the plan flies back through the gap just passed at (", passed_gap_->axis.center.transpose(), ")"),
+            false);
   }
   // A plan that first moves away from the waypoint by more than 0.5 m along a way the known free
   // space demands (around a wall to a gap far aside, back into the cone the LiDAR saw): a detour,

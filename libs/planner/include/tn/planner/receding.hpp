@@ -123,6 +123,9 @@ struct RecedingOptions {
   /// A gap pass's line-up ends (and the plan through starts) once the committed state is within
   /// 0.3 m of the standoff below 1 m/s, not only at rest there. Off by default.
   bool pass_on_arrival = false;
+  /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
+  /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
+  double no_return_s = 0.0;
   /// While the committed plan still has a narrow place ahead, no distance / age replans (unsafe,
   /// waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
@@ -178,7 +181,7 @@ struct RecedingOptions {
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
-  /// hold_through_gaps,
+  /// no_return [s], hold_through_gaps,
   /// hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed [m/s], frontier_points,
   /// verify_cell_margin.
   Status load(const ConfigNode& node);
@@ -378,6 +381,11 @@ class RecedingPlanner {
   // as a gap pass; and the gaps whose pass was given up (not lined up with again).
   mutable std::optional<GapAxis> beyond_gap_;
   std::vector<Eigen::Vector3d> given_up_gaps_;
+  struct PassedGap {
+    GapAxis axis;
+    TimeNs since = 0;
+  };
+  std::optional<PassedGap> passed_gap_;  // the last gap a gap pass went through, and when
   // The explore recovery: no known free space makes progress (a wall whose way through is not seen):
   // viewpoints that widen the view of it — back off, then along it either way, then further back.
   struct Explore {
