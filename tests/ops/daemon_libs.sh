@@ -20,8 +20,11 @@ for d in tn-driver tn-mapper tn-planner tn-tracker; do
     echo "daemon_libs: $d: $(wc -l <<<"$libs") ldd lines, no PCL/VTK/Boost"
   fi
 done
-tn_pcl=$(ldd "$bin/tn" | grep -Ec "$pattern" || true)
-if ! ldd "$bin/tn" | grep -q 'libpcl_io'; then
+# (ldd's output in a variable: `ldd | grep -q` under pipefail fails when grep exits first and ldd
+# gets SIGPIPE, which made the control fail at random.)
+tn_libs=$(ldd "$bin/tn")
+tn_pcl=$(grep -Ec "$pattern" <<<"$tn_libs" || true)
+if ! grep -q 'libpcl_io' <<<"$tn_libs"; then
   echo "daemon_libs: tn does not list libpcl_io either: the check cannot tell"; fail=1
 else
   echo "daemon_libs: control: tn lists $tn_pcl PCL/VTK/Boost libraries"

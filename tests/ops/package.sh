@@ -94,7 +94,8 @@ diff <(awk '{print $6}' <<<"$contents" | sed -e 's|^\./|/|' -e 's|/$||' | grep -
 # The packaged (stripped) binaries resolve every library and run.
 mkdir "$tmp/x" && dpkg-deb -x "$deb" "$tmp/x"
 for b in tn "${daemons[@]}"; do
-  ldd "$tmp/x/opt/threadneedle/bin/$b" | grep -q 'not found' && err "packaged $b: unresolved libraries"
+  libs=$(ldd "$tmp/x/opt/threadneedle/bin/$b")  # not `ldd | grep -q` (pipefail + SIGPIPE)
+  if grep -q 'not found' <<<"$libs"; then err "packaged $b: unresolved libraries"; fi
 done
 "$tmp/x/opt/threadneedle/bin/tn-planner" --help >/dev/null 2>&1 || err "packaged tn-planner --help failed"
 if [ "$fail" -ne 0 ]; then exit 1; fi
