@@ -29,7 +29,7 @@ receding:
   gap_beyond_wall: true  # no admissible goal makes progress, a wall blocks the way within 4 m: line up on the axis of the
                          # nearest gap the known free space leads through past it (however far aside), committed as a gap pass
   gap_before_goal: true  # ... also when the best admissible goal lies before that wall (not past it)
-  pass_on_arrival: false # the plan through starts within 0.3 m of the standoff below 1 m/s, not only at rest there
+  pass_on_arrival: true  # the plan through starts within 0.3 m of the standoff below 1 m/s, not only at rest there
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
   hold_past_gap: 0.6     # [m] ... until this far past its last SE(3) instant where the body sphere does not fit (0: the last SE(3) piece's end)
   safe_stop: true        # committed plan unsafe in a new map and the replan failed: publish a verified stop instead
