@@ -521,6 +521,56 @@ TEST(Receding, AWallWhoseGapLiesFarAsideLeadsToTheStandoffOnThatGapsAxis) {
   }
 }
 
+// The gap pass's line-up: the plan through starts once the vehicle comes within 0.3 m of the
+// standoff below 1 m/s (pass_on_arrival), instead of waiting there for rest.
+TEST(Receding, WithPassOnArrivalThePassStartsBeforeTheVehicleComesToRest) {
+  for (const bool arrival : {true, false}) {
+    World w(0.4, 1.0);  // the opening at (y, z) = (1, 1.5)
+    const Vector3d stuck(4.3, -1.0, 1.5);
+    w.observe_from(stuck, 2);
+    RecedingOptions o = options();
+    o.approach_m = 1.5;
+    o.gap_beyond_wall = true;
+    o.pass_on_arrival = arrival;
+    o.min_replan_period_s = 0.0;
+    auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+    ASSERT_TRUE(rp.ok());
+    RecedingPlanner& p = **rp;
+    ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+    const auto snap = w.map.snapshot();
+    ASSERT_TRUE(p.set_map(snap, 0).ok());
+    p.set_vehicle_state(at_rest(stuck), 0);
+    const RecedingOutcome out = p.step(0);
+    ASSERT_TRUE(out.ok) << out.reason;
+    ASSERT_EQ(out.recovery, "approach");
+    const Vector3d standoff = out.goal.p;
+    // The first instant at which the state a latency later lies within 0.3 m of the standoff below
+    // 1 m/s (slowing down for it, not yet at rest).
+    const double lat = o.planning_latency_s;
+    auto at = [&](double u) { return out.traj.state(std::min(u + lat, out.traj.duration())); };
+    double t = 0;
+    while (t < out.traj.duration() && !((at(t).p - standoff).norm() < 0.28 && at(t).v.norm() < 0.95)) t += 0.005;
+    const tn::traj::State later = out.traj.state(std::min(t + lat, out.traj.duration()));
+    ASSERT_LT((later.p - standoff).norm(), 0.3);
+    ASSERT_GT(later.v.norm(), o.stop_speed_mps) << "still moving there";
+    ASSERT_LT(later.v.norm(), 1.0);
+    const TimeNs now = out.start_time_ns + tn::s_to_ns(t);
+    p.set_vehicle_state(*p.committed_state(now), now);
+    w.observe_from(standoff, 3);  // what the LiDAR sees through the gap from its axis
+    ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
+    ASSERT_NE(p.due(now), ReplanTrigger::kNone);
+    const RecedingOutcome next = p.step(now);
+    if (arrival) {
+      EXPECT_TRUE(next.attempted) << next.reason;
+      EXPECT_EQ(next.recovery, "pass") << next.reason;
+      EXPECT_GT(next.goal.p.x(), 5.1) << "behind the wall, on its axis: " << next.goal.p.transpose();
+    } else {
+      EXPECT_FALSE(next.attempted);
+      EXPECT_EQ(next.reason, "lining up before the gap");
+    }
+  }
+}
+
 // At rest with the wall's mapped surface 2 cm inside the verifier's body (a stop that ended beside a
 // gap's edge mapped only afterwards): the plan starts a few centimetres away from the wall, clear,
 // instead of failing at t = 0 for ever.
