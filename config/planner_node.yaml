@@ -30,6 +30,8 @@ receding:
                          # nearest gap the known free space leads through past it (however far aside), committed as a gap pass
   gap_before_goal: true  # ... also when the best admissible goal lies before that wall (not past it)
   pass_on_arrival: true  # the plan through starts within 0.3 m of the standoff below 1 m/s, not only at rest there
+  pass_early: true       # on the way to that standoff, plan through from the moving state once a goal behind the gap on its axis is admissible
+  no_return: 3.0         # [s] after a gap pass, no plan (other than a recovery) back through that gap
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
   hold_past_gap: 0.6     # [m] ... until this far past its last SE(3) instant where the body sphere does not fit (0: the last SE(3) piece's end)
   safe_stop: true        # committed plan unsafe in a new map and the replan failed: publish a verified stop instead

@@ -201,6 +201,24 @@ TEST(Planner, TiltedSlotIsPassedWithAttitude) {
   EXPECT_GE(r.se3_pieces, 1);
 }
 
+// A slot the body fits through (0.27 m > 2h + 2 margins = 0.24 m) whose inflated HRM has no free
+// cell across it (the one-cell inflation eats 2 x 0.08 m of it, the occupied edge cells more): the
+// searches exhaust every window; search_raw_fallback finds the way on the raw HRM, and the SE(3)
+// sub-problem (on the raw map and the cloud) plans the pass.
+TEST(Planner, ASlotTheInflatedHrmClosesIsSearchedOnTheRawHrm) {
+  Fixture f;
+  const auto mesh = room_with_hole(1.0, 0.27, 0.3);  // 0.27 m wide, tilted 17°
+  f.options.search_raw_fallback = false;
+  const auto r0 = f.plan(mesh, mesh.bounds(), Vector3d(2, 0, 1.5), Vector3d(6, 0, 1.5));
+  EXPECT_FALSE(r0.ok);
+  EXPECT_NE(r0.reason.find("no path at either resolution"), std::string::npos) << r0.reason;
+  f.options.search_raw_fallback = true;
+  const auto r1 = f.plan(mesh, mesh.bounds(), Vector3d(2, 0, 1.5), Vector3d(6, 0, 1.5));
+  ASSERT_TRUE(r1.ok) << r1.reason;
+  EXPECT_GE(r1.se3_pieces, 1);
+  expect_no_contact_with_mesh(r1.traj, mesh, f.vehicle);
+}
+
 TEST(Planner, FromRestJustBeforeATiltedGapTheFirstBlockStartsAtTheStart) {
   // A replan from a state just in front of a gap: no waypoint before the narrow place is clear for
   // the sphere, so the SE(3) block takes the start state itself (no R3 piece before it).

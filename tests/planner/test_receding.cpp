@@ -571,6 +571,86 @@ TEST(Receding, WithPassOnArrivalThePassStartsBeforeTheVehicleComesToRest) {
   }
 }
 
+// pass_early: on the way to the standoff, still well before it and faster than pass_on_arrival's
+// 1 m/s, the plan through the gap starts as soon as the space behind it on its axis is known; off,
+// the same step keeps flying the approach.
+TEST(Receding, WithPassEarlyThePassIsPlannedFromTheWayToTheStandoff) {
+  for (const bool early : {true, false}) {
+    World w(0.4, 1.0);  // the opening at (y, z) = (1, 1.5)
+    const Vector3d stuck(4.3, -1.0, 1.5);
+    w.observe_from(stuck, 2);
+    RecedingOptions o = options();
+    o.approach_m = 1.5;
+    o.gap_beyond_wall = true;
+    o.pass_on_arrival = true;
+    o.pass_early = early;
+    o.min_replan_period_s = 0.0;
+    auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+    ASSERT_TRUE(rp.ok());
+    RecedingPlanner& p = **rp;
+    ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+    ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
+    p.set_vehicle_state(at_rest(stuck), 0);
+    const RecedingOutcome out = p.step(0);
+    ASSERT_TRUE(out.ok) << out.reason;
+    ASSERT_EQ(out.recovery, "approach");
+    const Vector3d standoff = out.goal.p;
+    // Half-way there, at speed.
+    double t = 0;
+    while (t < out.traj.duration() && (out.traj.position(t) - standoff).norm() > 0.5 * (stuck - standoff).norm())
+      t += 0.01;
+    const TimeNs now = out.start_time_ns + tn::s_to_ns(t);
+    const tn::traj::State s = *p.committed_state(now);
+    ASSERT_GT(s.v.norm(), 1.0) << "still fast";
+    ASSERT_GT((s.p - standoff).norm(), 0.3);
+    p.set_vehicle_state(s, now);
+    w.observe_from(standoff, 3);  // the space behind the gap on its axis becomes known
+    ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
+    ASSERT_NE(p.due(now), ReplanTrigger::kNone);
+    const RecedingOutcome next = p.step(now);
+    if (early) {
+      ASSERT_TRUE(next.attempted) << next.reason;
+      EXPECT_EQ(next.recovery, "pass");
+      EXPECT_GT(next.goal.p.x(), 5.1) << "behind the wall, on its axis: " << next.goal.p.transpose();
+      EXPECT_NEAR(next.goal.p.y(), 1.0, 0.15);
+      EXPECT_GT(next.start.v.norm(), 1.0) << "from the moving state";
+    } else {
+      EXPECT_FALSE(next.attempted);
+      EXPECT_EQ(next.reason, "lining up before the gap");
+    }
+  }
+}
+
+// The planning map's frontier points (unknown cells next to free ones, at their centres) are told
+// apart from the surfaces seen (at their mean returns): the wall-ahead test of gap_beyond_wall looks
+// only at surfaces (the flat boundary of the cone seen through a gap is no wall).
+TEST(Receding, FrontierPointsAreToldApartFromSurfacePoints) {
+  World w(0.4, 1.0);
+  const auto snap = w.map.snapshot();
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, options());
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_map(snap, 0).ok());
+  const auto m = tn::planner::planning_map(snap, w.vehicle, w.planner, options());
+  ASSERT_TRUE(m.ok());
+  std::size_t frontier = 0, surface = 0, wrong = 0;
+  for (const Vector3d& q : m->points.points()) {
+    const Eigen::Vector3i c = ((q - snap.origin) / snap.resolution_m).array().floor().cast<int>();
+    const bool unknown = snap.state(c) == tn::map::CellState::kUnknown;
+    (unknown ? frontier : surface) += 1;
+    wrong += p.frontier_like(q) != unknown;
+  }
+  ASSERT_GT(frontier, 500u);
+  ASSERT_GT(surface, 1000u);
+  EXPECT_LT(static_cast<double>(wrong), 0.01 * static_cast<double>(surface))
+      << frontier << " frontier, " << surface << " surface points";
+  // A map built from a cloud has no frontier.
+  auto cloud = tn::map::build_dual_map(m->points.points(), m->bounds, w.vehicle, w.planner.map);
+  ASSERT_TRUE(cloud.ok());
+  p.set_map(std::move(*cloud), 0);
+  EXPECT_FALSE(p.frontier_like(m->points.points().front()));
+}
+
 // At rest with the wall's mapped surface 2 cm inside the verifier's body (a stop that ended beside a
 // gap's edge mapped only afterwards): the plan starts a few centimetres away from the wall, clear,
 // instead of failing at t = 0 for ever.

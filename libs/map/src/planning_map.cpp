@@ -332,6 +332,7 @@ void PlanningMapBuilder::set_frame(const OccupancySnapshot& s) {
 
 void PlanningMapBuilder::grids(const OccupancySnapshot& s) {
   map_.bounds = Aabb{s.origin, s.max_corner()};
+  map_.frontier_at_centres = opt_.frontier_points;
   auto fill = [&](VoxelGrid& g, double res, const Eigen::Vector3i& dims, const std::vector<std::uint64_t>& occ,
                   const std::vector<std::uint64_t>& known) {
     g.assign(map_.bounds.min, map_.bounds.max, res);

@@ -51,6 +51,7 @@ Status PlannerOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("segment_pad", segment_pad_m, kPad, "m"));
   TN_RETURN_IF_ERROR(node.get("search_window_retries", search_window_retries, kWindowRetries));
   TN_RETURN_IF_ERROR(node.get("search_window_growth", search_window_growth, kWindowGrowth, ""));
+  TN_RETURN_IF_ERROR(node.get("search_raw_fallback", search_raw_fallback));
   TN_RETURN_IF_ERROR(node.get("line_seed_range", line_seed_range_m, kSeedRange, "m"));
   TN_RETURN_IF_ERROR(node.get("min_line_seed", min_line_seed_m, kMinSeed, "m"));
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, kCorridorMargin, "m"));

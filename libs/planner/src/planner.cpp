@@ -319,6 +319,7 @@ PlanResult Planner::plan(const map::DualMap& maps, const traj::State& start, con
       result.rejected = std::move(refined->traj);
     }
     if (!refine_why.empty()) log::debug("refined trajectory not used: ", refine_why);
+    result.refine_note = refine_why;
     if (!stitched_ok) {
       return fail("refine", Error(ErrorCode::kFailed, chunk_why,
                                   options_.refine ? "; the refinement did not repair it: " + refine_why : ""));

@@ -106,6 +106,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("gap_beyond_wall", gap_beyond_wall));
   TN_RETURN_IF_ERROR(n.get("gap_before_goal", gap_before_goal));
   TN_RETURN_IF_ERROR(n.get("pass_on_arrival", pass_on_arrival));
+  TN_RETURN_IF_ERROR(n.get("pass_early", pass_early));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
@@ -217,7 +218,8 @@ traj::Trajectory trajectory_tail(const traj::Trajectory& traj, double t0) {
 
 // ---------------------------------------------------------------------------------------------
 // Failure dumps (debugging aid: $TN_RECEDING_DUMP=DIR writes every failed attempt's planning map
-// points as DIR/plan_<id>.pcd and its query as DIR/plan_<id>.yaml, for `tn plan` offline).
+// points as DIR/plan_<id>.pcd and its query as DIR/plan_<id>.yaml, for `tn plan` offline; with
+// $TN_RECEDING_DUMP_ALL=1 every committed attempt's too).
 
 namespace {
 void dump_failure(const map::DualMap& maps, const traj::State& start, const Eigen::Vector3d& goal,
@@ -620,8 +622,12 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
         double hd = 0;
         if (!maps_->points.nearest(q, 0.06, hit, hd)) continue;
         const Eigen::Vector3d s0 = maps_->points.points()[hit];
+        // A wall is made of surfaces seen, not of the frontier of unknown space (the boundary of the
+        // cone seen through a gap is as flat: behind a wall it was taken for one more wall, gaps9800).
+        if (frontier_like(s0)) continue;
         std::vector<std::uint32_t> idx;
         maps_->points.radius_query(s0, 0.6, idx);
+        std::erase_if(idx, [&](std::uint32_t i) { return frontier_like(maps_->points.points()[i]); });
         if (idx.size() < 12) break;
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         for (std::uint32_t i : idx) mean += maps_->points.points()[i];
@@ -903,9 +909,17 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       }
     }
   }
+  bool early_pass = false;
   if (!goal && gap_pass_) {
     GapPass& gp = *gap_pass_;
     const double behind = (out.start.p - gp.axis.center).dot(gp.axis.normal);
+    // The goal of the plan through: straight along the axis, as far behind as the known free space
+    // allows.
+    auto pass_goal = [&]() -> std::optional<Eigen::Vector3d> {
+      for (const double d : {2.5, 2.0, 1.6, 1.3, 1.0, 0.8})
+        if (const Eigen::Vector3d q = gp.axis.center + d * gp.axis.normal; admissible_goal(q)) return q;
+      return std::nullopt;
+    };
     const bool resting = at_rest && committed_finished(now);
     if (behind > 0.3) {
       log::info("receding: recovery done: through the gap at (", gp.axis.center.transpose(), ")");
@@ -922,7 +936,18 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
                  out.trigger != ReplanTrigger::kOffPlan) {
         // On the way to the standoff already (off that plan — the tracker braked, a gust — it is
         // planned again from the vehicle: skipping then would leave it hovering off the plan).
-        return skip("lining up before the gap");
+        // With pass_early, the plan through from the moving state once the space behind the gap on
+        // its axis is known (a few tries; a failed one keeps the approach being flown).
+        std::optional<Eigen::Vector3d> through;
+        if (opt_.pass_early && gp.early_tries < 4 && (gp.early_tries == 0 || ns_to_s(now - gp.early_at) >= 0.3) &&
+            behind < -0.3)
+          through = pass_goal();
+        if (!through) return skip("lining up before the gap");
+        ++gp.early_tries;
+        gp.early_at = now;
+        goal = *through;
+        out.recovery = "pass";
+        early_pass = true;
       } else if (admissible_goal(gp.axis.standoff)) {
         goal = gp.axis.standoff;
         out.recovery = "approach";
@@ -932,13 +957,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     }
     if (gap_pass_ && gp.stage == 1 && !goal) {
       // Through, straight along the axis, as far behind as the known free space allows.
-      for (const double d : {2.5, 2.0, 1.6, 1.3, 1.0, 0.8}) {
-        const Eigen::Vector3d q = gp.axis.center + d * gp.axis.normal;
-        if (admissible_goal(q)) {
-          goal = q;
-          break;
-        }
-      }
+      if (auto q = pass_goal()) goal = *q;
       if (goal) {
         out.recovery = "pass";
         if (++gp.tries > 4) {
@@ -1019,7 +1038,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
         // Lining up with a gap past the wall ahead: kept to (a gap pass) until through or given up,
         // not re-decided every replan (from the standoff the straight way looks better again, and
         // back at the wall the gap again: it shuttled between them).
-        gap_pass_ = GapPass{*beyond_gap_, 0, 0, now};
+        gap_pass_ = GapPass{*beyond_gap_, 0, 0, now, 0, 0};
         out.recovery = "approach";
         ++recoveries_;
         log::info("receding: recovery approach: the wall ahead is passable at the gap at (",
@@ -1072,7 +1091,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
         const bool early = g && opt_.early_line_up && (g->center - out.start.p).dot(g->normal) > opt_.approach_m + 0.5;
         if (!stopping && !early) break;
         if (g) {
-          gap_pass_ = GapPass{*g, 0, 0, now};
+          gap_pass_ = GapPass{*g, 0, 0, now, 0, 0};
           ++recoveries_;
           log::info("receding: recovery approach: SE(3) failed in the gap at (", g->center.transpose(),
                     "); lining up on its axis at (", g->standoff.transpose(), ") to look through and pass straight");
@@ -1085,10 +1104,11 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
         }
         break;
       }
-    return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason);
+    return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason,
+                !early_pass);  // a failed early try keeps the approach: nothing to shrink
   }
   // No loops, except on the way of a recovery.
-  if (out.recovery.empty() && opt_.max_turning_deg < 3600) {
+  if ((out.recovery.empty() || early_pass) && opt_.max_turning_deg < 3600) {
     const double turning =
         traj::max_turning_within(traj::resample_by_length(out.result.traj, 0.05), opt_.loop_window_m);
     if (turning > opt_.max_turning_deg * M_PI / 180.0) {
@@ -1150,6 +1170,17 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
                       " s): not committed"),
                   false);
     }
+  }
+  if (!out.result.refined && planner_opt_.refine)
+    log::info("receding: plan ", out.plan_id, " committed unrefined (", out.result.traj.duration(),
+              " s): ", out.result.refine_note.substr(0, 240));
+  if (const char* all = std::getenv("TN_RECEDING_DUMP_ALL"); all != nullptr && *all == '1')
+    dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "committed");
+  if (early_pass && gap_pass_) {
+    log::info("receding: recovery pass: through the gap at (", gap_pass_->axis.center.transpose(),
+              ") from the way to its standoff (try ", gap_pass_->early_tries, ")");
+    gap_pass_->stage = 1;
+    gap_pass_->stage_since = now;
   }
   commit(out, now);
   if (out.recovery == "explore" || out.recovery == "back_off") {
@@ -1275,6 +1306,20 @@ traj::State RecedingPlanner::vehicle_start(TimeNs t) const {
   s.v = vehicle_state_.v;
   s.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(t - vehicle_stamp_));
   return s;
+}
+
+bool RecedingPlanner::frontier_like(const Eigen::Vector3d& p) const {
+  // The planning map puts a frontier cell's point at the cell's centre, origin + (g + 0.5)·h exactly,
+  // and an occupied cell's at its surface point (the mean return, off the centre on some axis but
+  // for the rare cell whose returns average to it: such a point is then taken for frontier, which
+  // only thins a wall's points). Maps built from clouds (tests, tn plan) have no frontier.
+  if (!maps_ || !maps_->frontier_at_centres) return false;
+  const double h = maps_->hrm_raw.resolution();
+  for (int i = 0; i < 3; ++i) {
+    const double u = p[i] / h;
+    if (std::abs(u - std::floor(u) - 0.5) > 1e-6) return false;
+  }
+  return true;
 }
 
 bool RecedingPlanner::body_touches(const Eigen::Vector3d& p, Eigen::Vector3d* away, double extra_m) const {

@@ -51,7 +51,17 @@ Expected<search::MrDecision> search_segment(Context& ctx, search::MrSearch& mr, 
     if (!dec || dec->winner != search::Winner::kNone) return dec;
     const bool window_bound =
         dec->lrs.reason == search::FailReason::kExhausted || dec->hrs.reason == search::FailReason::kExhausted;
-    if (!window_bound || so.window_margin_m >= map_extent || attempt >= ctx.opts.search_window_retries) return dec;
+    if (!window_bound) return dec;
+    if (so.window_margin_m >= map_extent || attempt >= ctx.opts.search_window_retries) {
+      if (!ctx.opts.search_raw_fallback || dec->hrs.reason != search::FailReason::kExhausted) return dec;
+      // The inflated HRM is closed everywhere in the window: once more on the raw HRM.
+      auto raw = mr.search(ctx.maps.hrm_raw, ctx.maps.lrm, seg.s, seg.e);
+      if (raw && raw->winner != search::Winner::kNone) {
+        log::debug("search (", seg.s.transpose(), ") -> (", seg.e.transpose(), "): found on the raw HRM only");
+        return raw;
+      }
+      return dec;
+    }
     so.window_margin_m = std::min(ctx.opts.search_window_growth * so.window_margin_m, map_extent);
   }
 }

@@ -32,12 +32,15 @@ struct DualMapOptions {
 };
 
 struct DualMap {
-  Aabb bounds;                ///< The mapped box [m]; both grids start at bounds.min.
-  VoxelGrid hrm_raw;          ///< HRM, cells containing an obstacle point.
-  VoxelGrid hrm;              ///< hrm_raw.inflated(inflation_cells).
-  VoxelGrid lrm_raw;          ///< LRM, cells containing an obstacle point.
-  VoxelGrid lrm;              ///< lrm_raw.inflated(inflation_cells).
-  PointIndex points;          ///< The obstacle points inside `bounds` (closed box), all of them.
+  Aabb bounds;        ///< The mapped box [m]; both grids start at bounds.min.
+  VoxelGrid hrm_raw;  ///< HRM, cells containing an obstacle point.
+  VoxelGrid hrm;      ///< hrm_raw.inflated(inflation_cells).
+  VoxelGrid lrm_raw;  ///< LRM, cells containing an obstacle point.
+  VoxelGrid lrm;      ///< lrm_raw.inflated(inflation_cells).
+  PointIndex points;  ///< The obstacle points inside `bounds` (closed box), all of them.
+  /// Built from an occupancy snapshot with frontier points: the points at HRM cell centres
+  /// (world (g + 0.5)·h on every axis) are (but for rare surface points at a centre) the frontier's.
+  bool frontier_at_centres = false;
   double build_time_s = 0.0;  ///< Wall time of build_dual_map [s] (steady clock).
 };
 

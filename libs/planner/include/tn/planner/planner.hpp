@@ -78,6 +78,11 @@ struct PlannerOptions {
   // --- search
   int search_window_retries = 3;      ///< A window the searches exhaust is grown this often, [0, 10].
   double search_window_growth = 3.0;  ///< ... by this factor each time, [1, 100].
+  /// Both searches still exhaust their grown window (a gap that the one-cell inflation of the HRM
+  /// closes: a tilted 0.37 m gap's staircase of cells): search once more on the raw HRM. The SE(3)
+  /// corridors, optimiser and verifier work on the raw map and the cloud, so the body's fit is still
+  /// checked exactly; the inflation only guides the search. Our extension of the paper's search.
+  bool search_raw_fallback = true;
   // --- blocks (SE(3))
   double line_seed_range_m = 0.0;   ///< d_c of the line seed [m]; 0 → 2r. [0, 5].
   double min_line_seed_m = 0.3;     ///< Shortest line seed [m], [0, 2].
@@ -150,6 +155,7 @@ struct PlanResult {
   int se3_pieces = 0;                ///< SE(3) pieces of `traj`.
   bool refined = false;              ///< `traj` is the refined trajectory (else the stitched one).
   double stitched_duration_s = 0.0;  ///< Duration of the stitched trajectory before refinement [s] (0: none).
+  std::string refine_note;           ///< Why the refined trajectory was not used (empty: it was, or refine is off).
 };
 
 /// A planner keeps its search and optimiser workspaces between calls (no re-allocation).

@@ -123,6 +123,11 @@ struct RecedingOptions {
   /// A gap pass's line-up ends (and the plan through starts) once the committed state is within
   /// 0.3 m of the standoff below 1 m/s, not only at rest there. Off by default.
   bool pass_on_arrival = false;
+  /// On the way to a gap pass's standoff, try the plan through the gap from the moving state as soon
+  /// as a goal behind it on its axis is admissible (at most 4 tries per gap, 0.3 s apart, each
+  /// counted as an attempt; a failed one keeps the committed approach), instead of braking at the
+  /// standoff first. Off by default.
+  bool pass_early = false;
   /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
   /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
   double no_return_s = 0.0;
@@ -181,9 +186,8 @@ struct RecedingOptions {
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
-  /// no_return [s], hold_through_gaps,
-  /// hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed [m/s], frontier_points,
-  /// verify_cell_margin.
+  /// pass_early, no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s],
+  /// stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -278,6 +282,8 @@ class RecedingPlanner {
   /// unit normal `normal` (oriented towards the waypoint): its centre (the centroid of the inflated
   /// high-resolution map's free cells in the slab within 0.7 m) and standoff, as gap_axis.
   std::optional<GapAxis> gap_axis_at(const Eigen::Vector3d& near, const Eigen::Vector3d& normal) const;
+  /// Whether map point p is (likely) a frontier point, not a surface seen (see DualMap).
+  bool frontier_like(const Eigen::Vector3d& p) const;
   /// Whether an obstacle point lies inside the verifier's level body at p (+ 5 mm + extra_m); `away`
   /// (if not null): the unit direction away from those points (false when they surround p evenly).
   bool body_touches(const Eigen::Vector3d& p, Eigen::Vector3d* away, double extra_m = 0.0) const;
@@ -375,6 +381,8 @@ class RecedingPlanner {
     int stage = 0;
     int tries = 0;
     TimeNs stage_since = 0;
+    int early_tries = 0;  // pass_early attempts from the way to the standoff
+    TimeNs early_at = 0;  // the last one
   };
   std::optional<GapPass> gap_pass_;
   // The gap local_goal lined up with past a blocking wall (gap_beyond_wall), for step() to commit to
