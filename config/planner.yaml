@@ -15,6 +15,9 @@ verify:
 
 # --- decompose
 segment_pad: 0.5          # [m] padding of colliding runs into free space of both inflated maps
+guide_start_order: 2      # the LQMT guide starts with the start's v and a, not its jerk (a braking replan's tens of
+                          # m/s^3 swung the guide metres off the way); the sub-problems start at the full state
+search_raw_fallback: true # both searches exhaust the window: once more on the raw (uninflated) HRM
 
 # --- search
 search:
@@ -44,7 +47,8 @@ optim_se3:
   # A block only has to be feasible and joinable: the refinement makes it fast. A feasible result
   # after the iteration cap is accepted (it is verified like any other).
   lbfgs: {max_iterations: 100}
-  samples_per_piece: 8   # penalty samples per piece (the acceptance check samples 64 per piece)
+  samples_per_piece: 16  # penalty samples per piece (the acceptance check samples 64 per piece); 8 -> 16: online
+                         # replays of failed SE(3) attempts 1 -> 7 of 25 solved (with guide_start_order 2), tn bench unchanged
   # The time weight must dominate snap energy for a tilted pass (else the optimum is a slow wind-up
   # loop before each gap) and the penalties must dominate time (else it cuts corners).
   weights: {time: 16384, corridor: 1.28e7, velocity: 1.28e6, acceleration: 1.28e6, jerk: 1.28e5, thrust: 1.28e6, body_rate: 1.28e6,

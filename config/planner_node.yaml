@@ -29,7 +29,9 @@ receding:
   gap_beyond_wall: true  # no admissible goal makes progress, a wall blocks the way within 4 m: line up on the axis of the
                          # nearest gap the known free space leads through past it (however far aside), committed as a gap pass
   gap_before_goal: true  # ... also when the best admissible goal lies before that wall (not past it)
-  pass_on_arrival: true  # the plan through starts within 0.3 m of the standoff below 1 m/s, not only at rest there
+  pass_on_arrival: true  # the plan through starts before the vehicle comes to rest at the standoff:
+  arrival_radius: 0.5    # [m] ... within this of the standoff
+  arrival_speed: 1.5     # [m/s] ... below this speed
   pass_early: true       # on the way to that standoff, plan through from the moving state once a goal behind the gap on its axis is admissible
   no_return: 3.0         # [s] after a gap pass, no plan (other than a recovery) back through that gap
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...

@@ -52,6 +52,7 @@ Status PlannerOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("search_window_retries", search_window_retries, kWindowRetries));
   TN_RETURN_IF_ERROR(node.get("search_window_growth", search_window_growth, kWindowGrowth, ""));
   TN_RETURN_IF_ERROR(node.get("search_raw_fallback", search_raw_fallback));
+  TN_RETURN_IF_ERROR(node.get("guide_start_order", guide_start_order, Range::Closed(1, 3)));
   TN_RETURN_IF_ERROR(node.get("line_seed_range", line_seed_range_m, kSeedRange, "m"));
   TN_RETURN_IF_ERROR(node.get("min_line_seed", min_line_seed_m, kMinSeed, "m"));
   TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, kCorridorMargin, "m"));
@@ -114,6 +115,7 @@ Status PlannerOptions::validate() const {
   TN_RETURN_IF_ERROR(optim_refine.validate().with_context("optim_refine"));
   TN_RETURN_IF_ERROR(check("segment_pad", segment_pad_m, kPad, "m"));
   TN_RETURN_IF_ERROR(check("search_window_retries", search_window_retries, kWindowRetries));
+  TN_RETURN_IF_ERROR(check("guide_start_order", guide_start_order, Range::Closed(1, 3)));
   TN_RETURN_IF_ERROR(check("search_window_growth", search_window_growth, kWindowGrowth));
   TN_RETURN_IF_ERROR(check("line_seed_range", line_seed_range_m, kSeedRange, "m"));
   TN_RETURN_IF_ERROR(check("min_line_seed", min_line_seed_m, kMinSeed, "m"));

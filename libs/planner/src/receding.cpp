@@ -106,6 +106,8 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("gap_beyond_wall", gap_beyond_wall));
   TN_RETURN_IF_ERROR(n.get("gap_before_goal", gap_before_goal));
   TN_RETURN_IF_ERROR(n.get("pass_on_arrival", pass_on_arrival));
+  TN_RETURN_IF_ERROR(n.get("arrival_radius", arrival_radius_m, Range::OpenClosed(0, 2), "m"));
+  TN_RETURN_IF_ERROR(n.get("arrival_speed", arrival_speed_mps, Range::OpenClosed(0, 5), "m/s"));
   TN_RETURN_IF_ERROR(n.get("pass_early", pass_early));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
@@ -926,10 +928,11 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       passed_gap_ = PassedGap{gp.axis, now};
       gap_pass_.reset();
     } else if (gp.stage == 0) {
-      // There (at rest; with pass_on_arrival already on the last 0.3 m below 1 m/s, coming to it
-      // along the axis: the pass starts without the stop).
-      const bool arriving = opt_.pass_on_arrival && out.start.v.norm() < 1.0;
-      if ((out.start.p - gp.axis.standoff).norm() < 0.3 && (resting || arriving)) {
+      // There (at rest; with pass_on_arrival already on the last arrival_radius below
+      // arrival_speed, coming to it along the axis: the pass starts without the stop).
+      const bool arriving = opt_.pass_on_arrival && out.start.v.norm() < opt_.arrival_speed_mps;
+      const double there = arriving ? std::max(0.3, opt_.arrival_radius_m) : 0.3;
+      if ((out.start.p - gp.axis.standoff).norm() < there && (resting || arriving)) {
         gp.stage = 1;
         gp.stage_since = now;
       } else if ((committed_goal_ - gp.axis.standoff).norm() < 1e-6 && !committed_.empty() && !unsafe_ &&

@@ -7,12 +7,21 @@
 
 namespace tn::planner::internal {
 
-Expected<Decomposition> decompose(Context& ctx, const traj::State& start, const traj::State& goal) {
+Expected<Decomposition> decompose(Context& ctx, const traj::State& start_in, const traj::State& goal) {
   StageTimer t(ctx.result.timing_s, "lqmt");
   const VehicleConfig& v = ctx.vehicle;
   traj::KinematicLimits lim{v.v_max_mps, v.a_max_mps2, v.j_max_mps3};
   traj::LqmtFeasibleOptions lo;
   lo.lqmt = ctx.opts.lqmt;
+  // The guide starts with the start's derivatives up to guide_start_order only (a replan's start
+  // jerk — tens of m/s^3 where the committed plan brakes — swings the one-piece guide metres off the
+  // way, and its colliding segments with it); the sub-problems start at the full state.
+  const traj::State start = [&] {
+    traj::State s = start_in;
+    if (ctx.opts.guide_start_order < 3) s.j.setZero();
+    if (ctx.opts.guide_start_order < 2) s.a.setZero();
+    return s;
+  }();
   auto piece = traj::lqmt_feasible(start, goal, lim, lo);
   if (!piece && piece.status().code() == ErrorCode::kFailed) {
     // No duration keeps one polynomial within every limit (e.g. a replan from a state with high

@@ -83,6 +83,9 @@ struct PlannerOptions {
   /// corridors, optimiser and verifier work on the raw map and the cloud, so the body's fit is still
   /// checked exactly; the inflation only guides the search. Our extension of the paper's search.
   bool search_raw_fallback = true;
+  /// The global LQMT guide starts with the start state's derivatives up to this order: 3 = v, a
+  /// and j (the paper's), 2 = v and a, 1 = v only. [-], [1, 3].
+  int guide_start_order = 3;
   // --- blocks (SE(3))
   double line_seed_range_m = 0.0;   ///< d_c of the line seed [m]; 0 → 2r. [0, 5].
   double min_line_seed_m = 0.3;     ///< Shortest line seed [m], [0, 2].

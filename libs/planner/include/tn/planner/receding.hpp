@@ -121,8 +121,10 @@ struct RecedingOptions {
   /// wall (not 0.3 m past its plane), not only when no goal makes 1 m of progress. Off by default.
   bool gap_before_goal = false;
   /// A gap pass's line-up ends (and the plan through starts) once the committed state is within
-  /// 0.3 m of the standoff below 1 m/s, not only at rest there. Off by default.
+  /// arrival_radius of the standoff below arrival_speed, not only at rest there. Off by default.
   bool pass_on_arrival = false;
+  double arrival_radius_m = 0.3;   ///< ... within this of the standoff [m], (0, 2].
+  double arrival_speed_mps = 1.0;  ///< ... below this speed [m/s], (0, 5].
   /// On the way to a gap pass's standoff, try the plan through the gap from the moving state as soon
   /// as a goal behind it on its axis is admissible (at most 4 tries per gap, 0.3 s apart, each
   /// counted as an attempt; a failed one keeps the committed approach), instead of braking at the
@@ -186,6 +188,7 @@ struct RecedingOptions {
   /// max_latency [s], max_plan_age [s], retry_period [s], failure_shrink, min_reach_fraction,
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
+  /// arrival_radius [m], arrival_speed [m/s],
   /// pass_early, no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s],
   /// stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
