@@ -109,6 +109,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("arrival_radius", arrival_radius_m, Range::OpenClosed(0, 2), "m"));
   TN_RETURN_IF_ERROR(n.get("arrival_speed", arrival_speed_mps, Range::OpenClosed(0, 5), "m/s"));
   TN_RETURN_IF_ERROR(n.get("pass_early", pass_early));
+  TN_RETURN_IF_ERROR(n.get("pass_swing", pass_swing_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
@@ -1119,6 +1120,28 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "loop");
       return fail(str("the plan loops: its path turns ", turning * 180.0 / M_PI, " deg within ", opt_.loop_window_m,
                       " m (at most ", opt_.max_turning_deg, ")"));
+    }
+  }
+  // A gap pass flies along the gap's axis: a plan through it that first swings off the axis by more
+  // than pass_swing_m beyond where it starts (a wind-up the optimiser settled in: 1.7 m sideways and
+  // back before the gap, gaps9814) is not committed; the next attempt, from further along, is.
+  if (out.recovery == "pass" && gap_pass_ && opt_.pass_swing_m > 0) {
+    const GapAxis& ax = gap_pass_->axis;
+    auto off_axis = [&](const Eigen::Vector3d& q) {
+      const Eigen::Vector3d e = q - ax.center;
+      return (e - e.dot(ax.normal) * ax.normal).norm();
+    };
+    const double l0 = off_axis(out.start.p);
+    double worst = 0.0;
+    for (const Eigen::Vector3d& q : traj::resample_by_length(out.result.traj, 0.05)) {
+      if ((q - ax.center).dot(ax.normal) > -0.1) break;  // at the gap
+      worst = std::max(worst, off_axis(q));
+    }
+    if (worst > l0 + opt_.pass_swing_m) {
+      dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "swing");
+      return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", worst,
+                      " m off its axis before it (starts ", l0, " m off)"),
+                  !early_pass);
     }
   }
   // Right after a gap pass, no plan back through that gap (the space behind the wall is still being

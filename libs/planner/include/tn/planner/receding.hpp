@@ -130,6 +130,9 @@ struct RecedingOptions {
   /// counted as an attempt; a failed one keeps the committed approach), instead of braking at the
   /// standoff first. Off by default.
   bool pass_early = false;
+  /// A gap pass's plan whose path swings off the gap's axis, before the gap, by more than this
+  /// beyond the start's own offset is not committed (a wind-up detour) [m], [0, 10]; 0 = off.
+  double pass_swing_m = 0.0;
   /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
   /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
   double no_return_s = 0.0;
@@ -189,8 +192,8 @@ struct RecedingOptions {
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
   /// arrival_radius [m], arrival_speed [m/s],
-  /// pass_early, no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s],
-  /// stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// pass_early, pass_swing [m], no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m],
+  /// off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
