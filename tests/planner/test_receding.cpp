@@ -13,6 +13,7 @@
 #include "tn/map/occupancy.hpp"
 #include "tn/planner/planner_node.hpp"
 #include "tn/planner/receding.hpp"
+#include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/path_metrics.hpp"
 #include "tn/verify/verify.hpp"
 
@@ -619,6 +620,29 @@ TEST(Receding, WithPassEarlyThePassIsPlannedFromTheWayToTheStandoff) {
       EXPECT_EQ(next.reason, "lining up before the gap");
     }
   }
+}
+
+// pass_swing's measure: a path straight along the gap's axis does not swing; one that goes 1 m aside
+// before the gap and back does, by about 1 m; what it does past the gap does not count.
+TEST(Receding, AxisSwingMeasuresTheDetourBeforeTheGapOnly) {
+  const RecedingPlanner::GapAxis ax{Vector3d(3, 0, 1.5), Vector3d(1, 0, 0), Vector3d(1.5, 0, 1.5)};
+  auto path = [](std::initializer_list<Vector3d> pts) {
+    tn::traj::Trajectory t;
+    std::vector<Vector3d> v(pts);
+    for (std::size_t i = 0; i + 1 < v.size(); ++i) {
+      tn::traj::State a = at_rest(v[i]), b = at_rest(v[i + 1]);
+      auto p = tn::traj::lqmt(a, b);
+      EXPECT_TRUE(p.ok());
+      if (p) t.append(*p);
+    }
+    return t;
+  };
+  EXPECT_LT(RecedingPlanner::axis_swing(path({Vector3d(1.5, 0.2, 1.5), Vector3d(5, 0.2, 1.5)}), ax), 0.01);
+  const double swing = RecedingPlanner::axis_swing(
+      path({Vector3d(1.5, 0, 1.5), Vector3d(2.0, 1.0, 1.5), Vector3d(2.6, 0, 1.5), Vector3d(5, 0, 1.5)}), ax);
+  EXPECT_NEAR(swing, 1.0, 0.05);
+  EXPECT_LT(RecedingPlanner::axis_swing(path({Vector3d(1.5, 0, 1.5), Vector3d(4, 0, 1.5), Vector3d(5, 2, 1.5)}), ax),
+            0.01);
 }
 
 // The planning map's frontier points (unknown cells next to free ones, at their centres) are told

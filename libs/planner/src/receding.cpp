@@ -1127,20 +1127,10 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // back before the gap, gaps9814) is not committed; the next attempt, from further along, is.
   if (out.recovery == "pass" && gap_pass_ && opt_.pass_swing_m > 0) {
     const GapAxis& ax = gap_pass_->axis;
-    auto off_axis = [&](const Eigen::Vector3d& q) {
-      const Eigen::Vector3d e = q - ax.center;
-      return (e - e.dot(ax.normal) * ax.normal).norm();
-    };
-    const double l0 = off_axis(out.start.p);
-    double worst = 0.0;
-    for (const Eigen::Vector3d& q : traj::resample_by_length(out.result.traj, 0.05)) {
-      if ((q - ax.center).dot(ax.normal) > -0.1) break;  // at the gap
-      worst = std::max(worst, off_axis(q));
-    }
-    if (worst > l0 + opt_.pass_swing_m) {
+    if (const double swing = axis_swing(out.result.traj, ax); swing > opt_.pass_swing_m) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "swing");
-      return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", worst,
-                      " m off its axis before it (starts ", l0, " m off)"),
+      return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", swing,
+                      " m farther off its axis than it starts, before the gap"),
                   !early_pass);
     }
   }
@@ -1332,6 +1322,21 @@ traj::State RecedingPlanner::vehicle_start(TimeNs t) const {
   s.v = vehicle_state_.v;
   s.p = vehicle_state_.p + vehicle_state_.v * std::max(0.0, ns_to_s(t - vehicle_stamp_));
   return s;
+}
+
+double RecedingPlanner::axis_swing(const traj::Trajectory& t, const GapAxis& ax) {
+  if (t.empty()) return 0.0;
+  auto off_axis = [&](const Eigen::Vector3d& q) {
+    const Eigen::Vector3d e = q - ax.center;
+    return (e - e.dot(ax.normal) * ax.normal).norm();
+  };
+  const double l0 = off_axis(t.position(0));
+  double worst = l0;
+  for (const Eigen::Vector3d& q : traj::resample_by_length(t, 0.05)) {
+    if ((q - ax.center).dot(ax.normal) > -0.1) break;  // at the gap
+    worst = std::max(worst, off_axis(q));
+  }
+  return worst - l0;
 }
 
 bool RecedingPlanner::frontier_like(const Eigen::Vector3d& p) const {

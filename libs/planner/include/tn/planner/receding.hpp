@@ -283,6 +283,9 @@ class RecedingPlanner {
   struct GapAxis {
     Eigen::Vector3d center, normal, standoff;
   };
+  /// How far the trajectory's path swings off the gap's axis before reaching the gap (until 0.1 m
+  /// before the wall's plane), beyond the offset it starts at [m] (pass_swing's measure).
+  static double axis_swing(const traj::Trajectory& t, const GapAxis& axis);
   std::optional<GapAxis> gap_axis(const std::vector<Eigen::Vector3d>& path) const;
   /// The gap around `near` (a point in the opening, within ~0.1 m of the wall's slab) in a wall of
   /// unit normal `normal` (oriented towards the waypoint): its centre (the centroid of the inflated
