@@ -572,6 +572,30 @@ TEST(Receding, WithPassOnArrivalThePassStartsBeforeTheVehicleComesToRest) {
   }
 }
 
+// A verified stop that ended in a gap's mouth (the body half in the opening, its edges mapped into
+// the body on both sides, no single way away from them): the plan starts from just outside, back
+// along the axis, and goes through, instead of every attempt failing with a blocked start.
+TEST(Receding, AtRestInAGapsMouthThePlanStartsJustOutsideIt) {
+  World w(0.4, 1.0);  // the opening at (y, z) = (1, 1.5) in the wall x in [5, 5.1]
+  const Vector3d mouth(4.9, 1.0, 1.5);
+  w.observe_from(Vector3d(4.0, 1.0, 1.5), 2);
+  RecedingOptions o = options();
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  RecedingPlanner& p = **rp;
+  ASSERT_TRUE(p.set_mission(mission(Vector3d(2, 0, 1.5))).ok());
+  ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
+  Eigen::Vector3d away;
+  ASSERT_TRUE(p.body_touches(mouth, &away));
+  p.set_vehicle_state(at_rest(mouth), 0);
+  const RecedingOutcome out = p.step(0);
+  EXPECT_EQ(p.start_nudges(), 1u);
+  EXPECT_LE((out.start.p - mouth).norm(), 0.25 + 1e-9);
+  EXPECT_LT(out.start.p.x(), mouth.x()) << "back out of the mouth: " << out.start.p.transpose();
+  EXPECT_FALSE(p.body_touches(out.start.p, nullptr));
+  EXPECT_TRUE(out.ok) << out.reason << " / " << out.result.reason;
+}
+
 // pass_early: on the way to the standoff, still well before it and faster than pass_on_arrival's
 // 1 m/s, the plan through the gap starts as soon as the space behind it on its axis is known; off,
 // the same step keeps flying the approach.
@@ -697,7 +721,7 @@ TEST(Receding, ABodyAtRestTouchingMapPointsStartsItsPlanJustClearOfThem) {
   EXPECT_EQ(p.start_nudges(), 1u);
   const double moved = (out.start.p - at).norm();
   EXPECT_GT(moved, 0.0);
-  EXPECT_LE(moved, 0.15 + 1e-9);
+  EXPECT_LE(moved, 0.25 + 1e-9);
   EXPECT_FALSE(p.body_touches(out.start.p, nullptr));
   EXPECT_LT(out.start.p.x(), at.x());
 }

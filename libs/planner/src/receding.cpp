@@ -842,18 +842,35 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   }
   // At rest with the map's points reaching into the level body (a gap's edge mapped only after a
   // stop ended beside it; the vehicle is there, clear of the real surface by less than the
-  // verifier's margin): every plan from here fails at t = 0 and the vehicle would never move again.
-  // Start instead from the nearest place up to 0.15 m away from those points where the body is clear
-  // by 5 cm more (just clear, the plan's first segment starts in collision for the search).
-  if (Eigen::Vector3d away; out.start.v.norm() < 1e-3 && out.start.a.norm() < 1e-3 && body_touches(out.start.p, &away))
-    for (double step = 0.01; step <= 0.15 + 1e-9; step += 0.01)
-      if (const Eigen::Vector3d q = out.start.p + step * away; !body_touches(q, nullptr, 0.05)) {
-        log::info("receding: the body at rest at (", out.start.p.transpose(), ") touches map points: plan ",
-                  out.plan_id, " starts ", step, " m away from them");
-        out.start.p = q;
-        ++nudges_;
-        break;
-      }
+  // verifier's margin), or in a cell of the inflated HRM (where every search's start is blocked: a
+  // verified stop that ended in a gap's mouth, gaps9913, 85 s there): every plan from here fails at
+  // t = 0 and the vehicle would never move again. Start instead from the nearest place up to 0.25 m
+  // away (within off_plan: the tracker flies there) where the body is clear by 5 cm more and the
+  // inflated HRM is free: straight away from the points, or in any of the 26 lattice directions (a
+  // body in a gap's mouth has points on both sides; the way out is back along the axis).
+  if (Eigen::Vector3d away = Eigen::Vector3d::Zero();
+      out.start.v.norm() < 1e-3 && out.start.a.norm() < 1e-3 && maps_ &&
+      (body_touches(out.start.p, &away) || maps_->hrm.occupied(out.start.p))) {
+    std::vector<Eigen::Vector3d> dirs;
+    if (away.norm() > 0.5) dirs.push_back(away.normalized());
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+          if (dx != 0 || dy != 0 || dz != 0) dirs.push_back(Eigen::Vector3d(dx, dy, dz).normalized());
+    bool moved = false;
+    for (double step = 0.01; step <= 0.25 + 1e-9 && !moved; step += 0.01)
+      for (const Eigen::Vector3d& u : dirs)
+        if (const Eigen::Vector3d q = out.start.p + step * u;
+            !body_touches(q, nullptr, 0.05) && !maps_->hrm.occupied(q)) {
+          log::info("receding: the body at rest at (", out.start.p.transpose(),
+                    ") touches map points or sits in the inflated map: plan ", out.plan_id, " starts ", step,
+                    " m away, at (", q.transpose(), ")");
+          out.start.p = q;
+          ++nudges_;
+          moved = true;
+          break;
+        }
+  }
   // No attempt after all (the plan being flown already does what this one would): not counted.
   auto skip = [&](const char* why) {
     out.attempted = false;
