@@ -29,6 +29,7 @@
 #include "args.hpp"
 #include "command.hpp"
 #include "tn/core/clock.hpp"
+#include "tn/core/json_write.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
@@ -267,34 +268,7 @@ std::string num(double v, int prec = 6) {
   return b;
 }
 std::string jnum(double v) { return std::isfinite(v) ? num(v, 9) : "null"; }
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"':
-        o += "\\\"";
-        break;
-      case '\\':
-        o += "\\\\";
-        break;
-      case '\n':
-        o += "\\n";
-        break;
-      case '\t':
-        o += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", c);
-          o += b;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
+std::string jstr(const std::string& s) { return tn::json::quote(s); }
 std::string csv_str(const std::string& s) {
   std::string o = "\"";
   for (char c : s) {

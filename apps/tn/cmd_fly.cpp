@@ -34,6 +34,7 @@
 #include "command.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
+#include "tn/core/json_write.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/world.hpp"
@@ -255,21 +256,6 @@ struct FaultEvent {
   int exit_code = -1;
   int retries = 0;  // restarted instances that stayed silent (no heartbeat in 5 s wall): killed, started again
 };
-
-std::string json_escape(const std::string& in) {
-  std::string o;
-  for (char c : in) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      o += ' ';
-    } else {
-      o += c;
-    }
-  }
-  return o;
-}
 
 struct Plan {
   std::uint64_t id = 0;
@@ -1121,8 +1107,8 @@ int run_fly(int argc, char** argv) {
      << ", \"time_ratio\": " << num(reached ? flight_s / flu.offline_duration_s : std::nan(""), 3)
      << ", \"length_ratio\": " << num(reached ? flu.flown_length_m / flu.offline_length_m : std::nan(""), 3)
      << ", \"progress_reversals\": " << flu.progress_reversals << ", \"recoveries\": " << flu.recoveries
-     << ", \"attempt_success_rate\": " << num(flu.attempt_success_rate, 3) << ", \"offline_plan\": \""
-     << json_escape(flu.offline_note) << "\""
+     << ", \"attempt_success_rate\": " << num(flu.attempt_success_rate, 3)
+     << ", \"offline_plan\": " << tn::json::quote(flu.offline_note)
      << ", \"stage_median_ms\": {\"lqmt\": " << num(median(lq), 3) << ", \"search\": " << num(median(se), 3)
      << ", \"corridor\": " << num(median(co), 3) << ", \"se3\": " << num(median(s3), 3)
      << ", \"r3\": " << num(median(r3), 3) << ", \"verify\": " << num(median(ve), 3)
@@ -1133,10 +1119,10 @@ int run_fly(int argc, char** argv) {
      << ", \"first_wall_points\": " << rec.first_wall_points
      << ", \"start_wall_distance_m\": " << num(first_wall_dist, 3)
      << ", \"sim_time_s\": " << num(tn::ns_to_s(rec.now), 2) << ", \"wall_time_s\": " << num(wall_s(), 1)
-     << ", \"stop\": \"" << json_escape(why_stop) << "\", \"load\": " << *load_n << ", \"exit_codes\": {";
+     << ", \"stop\": " << tn::json::quote(why_stop) << ", \"load\": " << *load_n << ", \"exit_codes\": {";
   bool first = true;
   for (const auto& [n, c] : codes) {
-    js << (first ? "" : ", ") << '"' << n << "\": " << c;
+    js << (first ? "" : ", ") << tn::json::quote(n) << ": " << c;
     first = false;
   }
   js << "}";
@@ -1149,7 +1135,7 @@ int run_fly(int argc, char** argv) {
      << ", \"plan_samples_outside_map\": " << rec.plan_samples_outside << ", \"pids\": {";
   first = true;
   for (const auto& d : daemons) {
-    js << (first ? "" : ", ") << '"' << d->name() << "\": [";
+    js << (first ? "" : ", ") << tn::json::quote(d->name()) << ": [";
     for (std::size_t i = 0; i < d->pids().size(); ++i) js << (i ? ", " : "") << d->pids()[i];
     js << "]";
     first = false;
@@ -1157,39 +1143,39 @@ int run_fly(int argc, char** argv) {
   js << "}, \"restarts\": {";
   first = true;
   for (const auto& d : daemons) {
-    js << (first ? "" : ", ") << '"' << d->name() << "\": " << (d->pids().empty() ? 0 : d->pids().size() - 1);
+    js << (first ? "" : ", ") << tn::json::quote(d->name()) << ": " << (d->pids().empty() ? 0 : d->pids().size() - 1);
     first = false;
   }
   js << "}, \"heartbeat_detail\": {";
   first = true;
   for (const auto& [n, det] : rec.hb_detail) {
-    js << (first ? "" : ", ") << '"' << json_escape(n) << "\": \"" << json_escape(det) << '"';
+    js << (first ? "" : ", ") << tn::json::quote(n) << ": " << tn::json::quote(det);
     first = false;
   }
   js << "}, \"shm_files\": [";
   first = true;
   for (const auto& f : shm_files) {
-    js << (first ? "" : ", ") << '"' << json_escape(f) << '"';
+    js << (first ? "" : ", ") << tn::json::quote(f);
     first = false;
   }
   js << "], \"shm_files_killed\": [";
   first = true;
   for (const auto& f : shm_files_killed) {
-    js << (first ? "" : ", ") << '"' << json_escape(f) << '"';
+    js << (first ? "" : ", ") << tn::json::quote(f);
     first = false;
   }
   js << "], \"faults\": [";
   for (std::size_t i = 0; i < events.size(); ++i) {
     const FaultEvent& e = events[i];
-    js << (i ? ", " : "") << "{\"action\": \"" << e.action << "\", \"daemon\": \"" << e.daemon
-       << "\", \"index\": " << e.index << ", \"t_s\": " << num(e.t_s, 3) << ", \"speed_mps\": " << num(e.speed_mps, 3)
-       << ", \"exit_code\": " << e.exit_code
+    js << (i ? ", " : "") << "{\"action\": " << tn::json::quote(e.action)
+       << ", \"daemon\": " << tn::json::quote(e.daemon) << ", \"index\": " << e.index << ", \"t_s\": " << num(e.t_s, 3)
+       << ", \"speed_mps\": " << num(e.speed_mps, 3) << ", \"exit_code\": " << e.exit_code
        << ", \"restarted_s\": " << num(e.restarted_s >= 0 ? e.restarted_s : NAN, 3)
        << ", \"back_s\": " << num(e.back_s >= 0 ? e.back_s : NAN, 3) << ", \"retries\": " << e.retries
        << ", \"plans_while_down\": " << e.plans_while_down << ", \"tracker_modes\": [";
     bool f1 = true;
     for (const auto& m : e.tracker_modes) {
-      js << (f1 ? "" : ", ") << '"' << json_escape(m) << '"';
+      js << (f1 ? "" : ", ") << tn::json::quote(m);
       f1 = false;
     }
     js << "]}";

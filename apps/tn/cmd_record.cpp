@@ -33,6 +33,7 @@
 #include "args.hpp"
 #include "command.hpp"
 #include "tn/core/clock.hpp"
+#include "tn/core/json_write.hpp"
 #include "tn/record/info.hpp"
 #include "tn/record/reader.hpp"
 #include "tn/record/writer.hpp"
@@ -98,23 +99,6 @@ double rss_mib() {
   long pages_total = 0, pages_rss = 0;
   in >> pages_total >> pages_rss;
   return static_cast<double>(pages_rss) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
-}
-
-std::string json_escape(const std::string& in) {
-  std::string out;
-  for (char c : in) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
 }
 
 // ---------------------------------------------------------------- the recorder
@@ -434,15 +418,15 @@ int run_capture(const tn::cli::Args& args, const std::string& path) {
   const auto dropped = q.dropped();
   std::uint64_t dropped_total = 0, lost_total = 0;
   std::ostringstream js;
-  js << "{\"file\": \"" << json_escape(path) << "\", \"messages\": " << st.messages
+  js << "{\"file\": " << tn::json::quote(path) << ", \"messages\": " << st.messages
      << ", \"bytes\": " << r.writer->stats().file_bytes << ", \"payload_bytes\": " << st.message_bytes
-     << ", \"chunks\": " << r.writer->stats().chunks << ", \"duration_s\": " << elapsed() << ", \"stop\": \""
-     << json_escape(why) << "\", \"queue_peak_bytes\": " << q.peak_bytes() << ", \"rss_mib\": " << rss_mib()
-     << ", \"topics\": {";
+     << ", \"chunks\": " << r.writer->stats().chunks << ", \"duration_s\": " << elapsed()
+     << ", \"stop\": " << tn::json::quote(why) << ", \"queue_peak_bytes\": " << q.peak_bytes()
+     << ", \"rss_mib\": " << rss_mib() << ", \"topics\": {";
   bool first = true;
   for (const auto& [t, c] : channels) {
     auto n = st.channel_messages.find(c.id);
-    js << (first ? "" : ", ") << '"' << json_escape(t) << "\": " << (n == st.channel_messages.end() ? 0 : n->second);
+    js << (first ? "" : ", ") << tn::json::quote(t) << ": " << (n == st.channel_messages.end() ? 0 : n->second);
     first = false;
   }
   js << "}, \"dropped\": {";
@@ -451,7 +435,7 @@ int run_capture(const tn::cli::Args& args, const std::string& path) {
     auto d = dropped.find(c.id);
     if (d == dropped.end()) continue;
     dropped_total += d->second;
-    js << (first ? "" : ", ") << '"' << json_escape(t) << "\": " << d->second;
+    js << (first ? "" : ", ") << tn::json::quote(t) << ": " << d->second;
     first = false;
   }
   js << "}, \"lost\": {";
@@ -459,7 +443,7 @@ int run_capture(const tn::cli::Args& args, const std::string& path) {
   for (const auto& [t, n] : lost) {
     if (n == 0) continue;
     lost_total += n;
-    js << (first ? "" : ", ") << '"' << json_escape(t) << "\": " << n;
+    js << (first ? "" : ", ") << tn::json::quote(t) << ": " << n;
     first = false;
   }
   js << "}";
@@ -467,7 +451,7 @@ int run_capture(const tn::cli::Args& args, const std::string& path) {
   for (const auto& t : only)
     if (!channels.count(t)) never.push_back(t);
   js << ", \"never_seen\": [";
-  for (std::size_t i = 0; i < never.size(); ++i) js << (i ? ", " : "") << '"' << json_escape(never[i]) << '"';
+  for (std::size_t i = 0; i < never.size(); ++i) js << (i ? ", " : "") << tn::json::quote(never[i]);
   js << "], \"ok\": " << (closed.ok() ? "true" : "false") << "}";
   for (const auto& t : never)
     std::fprintf(stderr, "tn record: warning: --topics %s: no writer of it was ever seen (not recorded)\n", t.c_str());

@@ -1,70 +1,26 @@
 // JSON reading uses nlohmann::json (Debian nlohmann-json3-dev, kept private to this file): a
 // thoroughly tested parser with line/column syntax errors, so we only write the schema checks.
-// Writing is our own (a fixed key order and layout with shortest round-trip doubles via std::to_chars).
+// Writing is our own (a fixed key order and layout; strings and shortest round-trip doubles through
+// tn/core/json_write.hpp, the one JSON writer).
 #include "tn/trajectory/json.hpp"
 
 #include <array>
-#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <system_error>
 
+#include "tn/core/json_write.hpp"
+
 namespace tn::traj {
 namespace {
 
 constexpr std::array<const char*, 6> kStages = {"lqmt", "search", "corridor", "se3", "r3", "verify"};
 
-void put_number(std::string& out, double x) {
-  if (!std::isfinite(x)) {
-    out += "null";
-    return;
-  }
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), x);  // shortest round-trip form
-  out.append(buf, res.ptr);
-}
-
-void put_string(std::string& out, const std::string& s) {
-  out += '"';
-  for (const unsigned char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\b':
-        out += "\\b";
-        break;
-      case '\f':
-        out += "\\f";
-        break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-          out += buf;
-        } else {
-          out += static_cast<char>(c);  // UTF-8 passes through unchanged
-        }
-    }
-  }
-  out += '"';
-}
+void put_number(std::string& out, double x) { tn::json::append_number(out, x); }
+void put_string(std::string& out, const std::string& s) { tn::json::append_string(out, s); }
 
 using Json = nlohmann::json;
 

@@ -38,6 +38,7 @@
 
 #include "internal.hpp"
 #include "raw_type.hpp"
+#include "tn/core/json_write.hpp"
 #include "tn/transport/msgs.hpp"
 #include "tn/transport/shm_files.hpp"
 
@@ -190,34 +191,8 @@ std::string shortest(T v) {
   return s;
 }
 
-std::string quote(const std::string& s) {
-  std::string out = "\"";
-  for (unsigned char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof(buf), "\\x%02x", c);
-          out += buf;
-        } else {
-          out += static_cast<char>(c);
-        }
-    }
-  }
-  return out + "\"";
-}
+/// A YAML double-quoted scalar: JSON's escapes are valid YAML (tn/core/json_write.hpp).
+std::string quote(const std::string& s) { return tn::json::quote(s); }
 
 /// A scalar value `id` of `data` (a struct member id or a collection index) as YAML text.
 std::string scalar_text(types::DynamicData* data, types::MemberId id, types::TypeKind kind) {
