@@ -120,8 +120,7 @@ int run_plan(int argc, char** argv) {
   for (const auto& [name, p] : {std::pair<const char*, Eigen::Vector3d>{"--start", *start}, {"--goal", *goal}}) {
     if (query_start && std::string(name) == "--start") continue;  // a state on a verified plan
     if ((p.array() < bounds.min.array()).any() || (p.array() > bounds.max.array()).any())
-      return bad(tn::str(name, " = (", p.transpose(), ") is outside the map bounds [", bounds.min.transpose(), "] .. [",
-                         bounds.max.transpose(), "]"));
+      return bad(tn::str(name, " = ", p, " is outside the map bounds ", bounds.min, " .. ", bounds.max, " m"));
     std::vector<std::uint32_t> near;
     maps->points.radius_query(p, vehicle->radius_m + clear, near);
     for (auto idx : near) {
@@ -130,8 +129,8 @@ int run_plan(int argc, char** argv) {
       d.y() /= vehicle->radius_m + clear;
       d.z() /= vehicle->half_height_m + clear;
       if (d.squaredNorm() <= 1.0)
-        return bad(tn::str(name, " = (", p.transpose(), ") is inside an obstacle: the level body touches point (",
-                           maps->points.points()[idx].transpose(), ")"));
+        return bad(tn::str(name, " = ", p, " is inside an obstacle: the level body touches point ",
+                           maps->points.points()[idx]));
     }
   }
 

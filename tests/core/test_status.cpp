@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include "tn/core/status.hpp"
 
 namespace {
@@ -31,6 +33,23 @@ TEST(Expected, ValueOrStatus) {
   tn::Expected<int> bad = tn::Status::Ok();
   EXPECT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), tn::ErrorCode::kInternal);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Str, EigenVectorsArePrintedOnOneLineAsATuple) {
+  const Eigen::Vector3d p(40, 0, 1.5);
+  EXPECT_EQ(tn::str("--goal = ", p, " m"), "--goal = (40, 0, 1.5) m");
+  EXPECT_EQ(tn::str(p.transpose()), "(40, 0, 1.5)");  // a row vector the same
+  EXPECT_EQ(tn::str(Eigen::Vector2i(1, -2)), "(1, -2)");
+  EXPECT_EQ(tn::vec_str(Eigen::Vector3d(0.25, -1, 3)), "(0.25, -1, 3)");
+  Eigen::Matrix2d m;
+  m << 1, 2, 3, 4;
+  EXPECT_EQ(tn::str(m), "[(1, 2), (3, 4)]");  // row by row
+  EXPECT_EQ(tn::str(tn::InvalidArgument("at ", p).message()), "at (40, 0, 1.5)");
+  EXPECT_EQ(tn::str("n = ", 3, ", s = ", std::string("x")), "n = 3, s = x");  // everything else as before
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 // each): the table's files are written with the expected columns and one row per method, and bad
 // input exits 2 with one line. The full bench is not part of CI.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -11,32 +10,13 @@
 #include <string>
 #include <vector>
 
+#include "../common/run_tn.hpp"
+
 namespace {
 
-const std::string kTn = std::string(TN_BINARY_DIR) + "/bin/tn";
-
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CliRun run_tn(const std::string& args) {
-  const std::string dir = ::testing::TempDir();
-  const std::string o = dir + "bench_out.txt", e = dir + "bench_err.txt";
-  const int st = std::system((kTn + " " + args + " >" + o + " 2>" + e).c_str());
-  CliRun r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
-}
+using tn::test::CliRun;
+using tn::test::run_tn;
+using tn::test::slurp;
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;

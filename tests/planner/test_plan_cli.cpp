@@ -1,40 +1,19 @@
 // `tn plan` as a user runs it: exit codes and one readable line on stderr for every bad input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
+#include "../common/run_tn.hpp"
 #include "tn/map/mesh.hpp"
 #include "tn/map/pcd.hpp"
 
 namespace {
 
-const std::string kTn = std::string(TN_BINARY_DIR) + "/bin/tn";
-
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CliRun run_tn(const std::string& args) {
-  const std::string dir = ::testing::TempDir();
-  const std::string o = dir + "cli_out.txt", e = dir + "cli_err.txt";
-  const int st = std::system((kTn + " " + args + " >" + o + " 2>" + e).c_str());
-  CliRun r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
-}
+using tn::test::CliRun;
+using tn::test::run_tn;
+using tn::test::slurp;
 
 class PlanCli : public ::testing::Test {
  protected:
@@ -76,9 +55,9 @@ TEST_F(PlanCli, BadInputsExitTwoWithOneLine) {
   expect_bad_input("plan --map " + dir_ + "room.pcd --start 1,0 --goal 7,0,1.5 --out " + dir_ + "x.json", "--start");
   expect_bad_input("plan --map " + dir_ + "room.pcd --start a,b,c --goal 7,0,1.5 --out " + dir_ + "x.json", "--start");
   expect_bad_input("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 4,0,1.5 --out " + dir_ + "x.json",
-                   "inside an obstacle");
+                   "--goal = (4, 0, 1.5) is inside an obstacle: the level body touches point (");
   expect_bad_input("plan --map " + dir_ + "room.pcd --start 1,0,1.5 --goal 40,0,1.5 --out " + dir_ + "x.json",
-                   "outside the map");
+                   "--goal = (40, 0, 1.5) is outside the map bounds (");
   expect_bad_input("plan --map " + dir_ + "room.pcd" + ok_args + " --config " + dir_ + "bad_planner.yaml",
                    "search.mode = fastest");
   expect_bad_input("plan --map " + dir_ + "room.pcd" + ok_args + " --config /nonexistent/p.yaml", "/nonexistent/p.yaml");

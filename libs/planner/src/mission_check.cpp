@@ -39,8 +39,6 @@ std::optional<Eigen::Vector3d> occupied_near(const map::OccupancySnapshot& m, co
   return best;
 }
 
-std::string vec(const Eigen::Vector3d& v) { return str("(", v.x(), ", ", v.y(), ", ", v.z(), ")"); }
-
 }  // namespace
 
 Status check_mission_waypoints(const Mission& mission, const std::vector<std::string>& where,
@@ -53,12 +51,12 @@ Status check_mission_waypoints(const Mission& mission, const std::vector<std::st
     const std::string& at = i < where.size() ? where[i] : fallback;
     const std::string field = str("waypoints[", i, "].p");
     if (options.bounds && !options.bounds->contains(p))
-      return InvalidArgument(at, ": ", field, " = ", vec(p), " is outside the mission bounds ",
-                             vec(options.bounds->min), " .. ", vec(options.bounds->max), " m");
+      return InvalidArgument(at, ": ", field, " = ", vec_str(p), " is outside the mission bounds ",
+                             vec_str(options.bounds->min), " .. ", vec_str(options.bounds->max), " m");
     if (map) {
       if (auto c = occupied_near(*map, p, options.body_radius_m))
-        return InvalidArgument(at, ": ", field, " = ", vec(p),
-                               " is inside a known obstacle of the current map (occupied cell at ", vec(*c),
+        return InvalidArgument(at, ": ", field, " = ", vec_str(p),
+                               " is inside a known obstacle of the current map (occupied cell at ", vec_str(*c),
                                " within the body radius ", options.body_radius_m, " m)");
     }
   }

@@ -59,8 +59,6 @@ int severity(Violation::Kind k) {  // smaller is worse
   return 9;
 }
 
-std::string vec(const Eigen::Vector3d& v) { return str("(", v.x(), ", ", v.y(), ", ", v.z(), ")"); }
-
 struct Checker {
   const VerifierOptions& opts;
   VerifyReport& rep;
@@ -141,8 +139,8 @@ std::string VerifyReport::summary() const {
     return s;
   }
   if (!worst) return "failed (no violation recorded)";
-  s = str(to_string(worst->kind), " at t = ", worst->t, " s (piece ", worst->piece, "), p = ", vec(worst->where), ": ",
-          worst->message);
+  s = str(to_string(worst->kind), " at t = ", worst->t, " s (piece ", worst->piece, "), p = ", vec_str(worst->where),
+          ": ", worst->message);
   std::string others;
   for (int k = 0; k < Violation::kNumKinds; ++k) {
     if (counts[k] == 0) continue;
@@ -343,8 +341,9 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       if (bounds_grid) {
         const double out = std::max((box_lo - st.p).cwiseMax(st.p - box_hi).maxCoeff(), 0.0);
         if (out > 0)
-          chk.add(Violation::kOutOfBounds, tglob, i, st.p, out,
-                  [&] { return str("centre ", out, " m outside the map box ", vec(box_lo), "..", vec(box_hi)); });
+          chk.add(Violation::kOutOfBounds, tglob, i, st.p, out, [&] {
+            return str("centre ", out, " m outside the map box ", vec_str(box_lo), "..", vec_str(box_hi));
+          });
       }
 
       // --- collision
@@ -369,7 +368,7 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       }
       if (!se3) {
         chk.add(Violation::kCollision, tglob, i, st.p, R - D, [&] {
-          return str("obstacle point ", vec(obstacles.points()[idx]), " is ", D,
+          return str("obstacle point ", vec_str(obstacles.points()[idx]), " is ", D,
                      " m from the centre, inside the sphere r + margin = ", R, " m (penetration ", R - D, " m)");
         });
         continue;
@@ -393,8 +392,8 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       }
       if (depth >= 0) {
         chk.add(Violation::kCollision, tglob, i, st.p, depth, [&] {
-          return str("obstacle point ", vec(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(", R,
-                     ", ", R, ", ", Rh, ") m with thrust axis ", vec(zb), " (penetration ", depth, " m)");
+          return str("obstacle point ", vec_str(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(",
+                     R, ", ", R, ", ", Rh, ") m with thrust axis ", vec_str(zb), " (penetration ", depth, " m)");
         });
       }
     }

@@ -6,6 +6,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 namespace tn {
@@ -23,12 +24,55 @@ enum class ErrorCode {
 
 const char* to_string(ErrorCode code);
 
-/// Concatenates anything streamable into one string: `tn::str("x = ", 3, " m")`.
+namespace detail {
+/// True for Eigen dense expressions (vectors, matrices, `.transpose()`, blocks), detected by shape
+/// so that this header needs no Eigen include.
+template <typename T, typename = void>
+struct IsDense : std::false_type {};
+template <typename T>
+struct IsDense<T,
+               std::void_t<typename T::Scalar, decltype(T::RowsAtCompileTime),
+                           decltype(std::declval<const T&>().coeff(0, 0)), decltype(std::declval<const T&>().rows())>>
+    : std::true_type {};
+
+/// Streams `v`; an Eigen vector as "(x, y, z)" and a matrix as "[(row 0), (row 1), ...]" on one
+/// line, not Eigen's column of numbers.
+template <typename T>
+void put(std::ostream& os, const T& v) {
+  if constexpr (IsDense<T>::value) {
+    const auto rows = v.rows(), cols = v.cols();
+    const bool vector = rows == 1 || cols == 1;
+    if (!vector) os << '[';
+    for (decltype(v.rows()) r = 0; r < (vector ? 1 : rows); ++r) {
+      if (r > 0) os << ", ";
+      os << '(';
+      const auto n = vector ? rows * cols : cols;
+      for (decltype(v.rows()) i = 0; i < n; ++i) {
+        if (i > 0) os << ", ";
+        os << (vector ? (cols == 1 ? v.coeff(i, 0) : v.coeff(0, i)) : v.coeff(r, i));
+      }
+      os << ')';
+    }
+    if (!vector) os << ']';
+  } else {
+    os << v;
+  }
+}
+}  // namespace detail
+
+/// Concatenates anything streamable into one string: `tn::str("x = ", 3, " m")`. Eigen vectors
+/// come out as "(1, 2, 3)" (`detail::put`).
 template <typename... Args>
 std::string str(const Args&... args) {
   std::ostringstream os;
-  (os << ... << args);
+  (detail::put(os, args), ...);
   return os.str();
+}
+
+/// "(x, y, z)": a vector for a message, e.g. `tn::vec_str(goal)`.
+template <typename V>
+std::string vec_str(const V& v) {
+  return str(v);
 }
 
 class [[nodiscard]] Status {
