@@ -5,8 +5,5 @@
 set -eu
 walls=${1:-3} seed=${2:-3} out=${TN_OUT:-/tmp/tn}
 mkdir -p "$out"
-tn world maze --walls "$walls" --seed "$seed" --out "$out/maze"
-goal=$(sed -n 's/^goal: \[\(.*\)\]$/\1/p' "$out/maze.yaml")
-[ -n "$goal" ] || { echo "sitl: no goal in $out/maze.yaml" >&2; exit 1; }
-printf 'name: maze%s-seed%s\nid: 1\ngoal_radius: 0.3\nwaypoints:\n  - {p: [%s]}\n' "$walls" "$seed" "$goal" >"$out/mission.yaml"
-exec tn fly --world "$out/maze.stl" --mission "$out/mission.yaml" --out "$out/fly" --timeout 120
+tn world maze --walls "$walls" --seed "$seed" --out "$out/maze" --mission-out "$out/mission.yaml"
+exec tn fly --world "$out/maze.stl" --mission "$out/mission.yaml" --out "$out/fly" --timeout-s 120

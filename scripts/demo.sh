@@ -5,7 +5,7 @@
 #   scripts/demo.sh                                  default: 3-wall maze, seed $TN_DEMO_SEED (3)
 #   scripts/demo.sh --world FILE.stl --mission FILE.yaml [--start x,y,z]
 #   options: --seed N, --walls N, --out DIR (default $TN_DEMO_OUT or /tmp/tn-demo), --rate-factor F,
-#            --timeout S (sim seconds), --no-setup (skip scripts/setup.sh)
+#            --timeout-s S (sim seconds; --timeout: old spelling), --no-setup (skip scripts/setup.sh)
 #
 # Prints progress and a summary (goal, contacts, gap tracking error, replans, planning times), writes
 # OUT/flight.png (top and side view) and ends with one line `RESULT {...}`. Exit 0 when the goal was
@@ -26,7 +26,7 @@ while [ $# -gt 0 ]; do
     --walls) walls=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --rate-factor) rate=$2; shift 2 ;;
-    --timeout) timeout=$2; shift 2 ;;
+    --timeout-s|--timeout) timeout=$2; shift 2 ;;
     --no-setup) setup=0; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "demo: unknown option '$1' (see --help)" >&2; exit 2 ;;
@@ -55,20 +55,18 @@ trap 'cleanup; exit 130' INT TERM
 obstacles=""
 if [ -z "$world" ]; then
   echo "demo: generating a $walls-wall maze with narrow tilted gaps (seed $seed)"
-  "$bin/tn" world maze --walls "$walls" --seed "$seed" --out "$out/maze"
+  # The mission: the maze's goal (the planner sees only the mission, never the world file).
+  mission=$out/mission.yaml
+  "$bin/tn" world maze --walls "$walls" --seed "$seed" --out "$out/maze" --mission-out "$mission"
   world=$out/maze.stl
   obstacles=$out/maze.pcd
-  # The mission: the maze's goal (the planner sees only the mission, never the world file).
-  goal=$(/usr/bin/python3 -c "import yaml,sys;print(', '.join(map(str,yaml.safe_load(open(sys.argv[1]))['goal'])))" "$out/maze.yaml")
-  mission=$out/mission.yaml
-  printf 'name: maze%s-seed%s\nid: 1\ngoal_radius: 0.3\nwaypoints:\n  - {p: [%s]}\n' "$walls" "$seed" "$goal" >"$mission"
 else
   # The simulator needs the mesh; for the picture a PCD next to it, else the mesh itself is sampled.
   pcd=${world%.*}.pcd
   if [ -f "$pcd" ]; then obstacles=$pcd; else obstacles=$world; fi
 fi
 
-args=(--world "$world" --mission "$mission" --out "$out/fly" --timeout "$timeout")
+args=(--world "$world" --mission "$mission" --out "$out/fly" --timeout-s "$timeout")
 [ -n "$start" ] && args+=(--start "$start")
 [ -n "$rate" ] && args+=(--rate-factor "$rate")
 echo "demo: flying: tn fly ${args[*]}"

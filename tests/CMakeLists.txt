@@ -10,6 +10,10 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ops/CMakeLists.txt)
   add_subdirectory(ops)
 endif()
+# The `tn` tool's own surface (help, version, option spellings).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
+  add_subdirectory(cli)
+endif()
 # Fault tests: daemons killed, stalled, fed bad input mid-flight; live mission-file changes.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/faults/CMakeLists.txt)
   add_subdirectory(faults)

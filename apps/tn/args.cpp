@@ -1,6 +1,7 @@
 #include "args.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
@@ -16,7 +17,8 @@ bool parse_finite(const std::string& s, double& out) {
 }  // namespace
 
 Expected<Args> Args::parse(int argc, char** argv, const std::set<std::string>& value_flags,
-                           const std::set<std::string>& bool_flags) {
+                           const std::set<std::string>& bool_flags,
+                           const std::map<std::string, std::string>& deprecated) {
   Args a;
   for (int i = 1; i < argc; ++i) {
     std::string s = argv[i];
@@ -30,6 +32,10 @@ Expected<Args> Args::parse(int argc, char** argv, const std::set<std::string>& v
       value = key.substr(eq + 1);
       key = key.substr(0, eq);
       has_value = true;
+    }
+    if (auto alias = deprecated.find(key); alias != deprecated.end()) {
+      std::fprintf(stderr, "tn %s: --%s is deprecated, use --%s\n", argv[0], key.c_str(), alias->second.c_str());
+      key = alias->second;
     }
     if (bool_flags.count(key)) {
       if (has_value) return InvalidArgument("--", key, " takes no value");

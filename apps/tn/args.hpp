@@ -1,6 +1,8 @@
 #pragma once
 // Minimal flag parsing for `tn` subcommands: `--key value`, `--key=value` and boolean `--flag`.
-// Unknown flags and malformed numbers are errors naming the flag.
+// Unknown flags and malformed numbers are errors naming the flag. One thing has one spelling
+// (durations end in `-s`, e.g. `--timeout-s`); an old spelling that scripts still pass is an alias
+// that warns once on stderr and is read as the new one.
 
 #include <Eigen/Core>
 #include <map>
@@ -14,9 +16,11 @@ namespace tn::cli {
 
 class Args {
  public:
-  /// `value_flags` take a value, `bool_flags` do not; anything else is an error.
+  /// `value_flags` take a value, `bool_flags` do not; anything else is an error. `deprecated`
+  /// maps an old spelling to the flag it now is (e.g. {"timeout", "timeout-s"}).
   static Expected<Args> parse(int argc, char** argv, const std::set<std::string>& value_flags,
-                              const std::set<std::string>& bool_flags = {});
+                              const std::set<std::string>& bool_flags = {},
+                              const std::map<std::string, std::string>& deprecated = {});
 
   bool has(const std::string& flag) const { return values_.count(flag) > 0; }
   std::string get(const std::string& flag, const std::string& fallback = "") const;

@@ -62,7 +62,7 @@ constexpr const char* kHelp =
     "\n"
     "Flies one SITL mission with the four daemons as separate processes over Fast DDS: tn-driver\n"
     "(sim backend on the exact mesh), tn-mapper, tn-planner, tn-tracker. Stops when the planner reports\n"
-    "the goal reached, on --timeout (sim seconds), when a daemon exits, or on SIGINT/SIGTERM; then\n"
+    "the goal reached, on --timeout-s (sim seconds), when a daemon exits, or on SIGINT/SIGTERM; then\n"
     "stops every daemon with SIGTERM (SIGKILL after 5 s). Writes to --out:\n"
     "  <daemon>.log   stdout + stderr of each daemon\n"
     "  truth.csv      t, ground truth p and v, reference p (the tracker's active plan at t)\n"
@@ -79,7 +79,7 @@ constexpr const char* kHelp =
     "  --start x,y,z           start position [m] (default: the world YAML's start, else the driver's)\n"
     "  --out DIR               output directory (default /tmp/tn-fly)\n"
     "  --rate-factor F         sim seconds per wall second (default: config/driver.yaml)\n"
-    "  --timeout S             give up after S sim seconds of flight (default 120)\n"
+    "  --timeout-s S           give up after S sim seconds of flight (default 120; --timeout: deprecated)\n"
     "  --gap-band M            half-width of the gap zone around a wall plane [m] (default 0.5)\n"
     "  --driver-config F, --mapper-config F, --tracker-config F, --planner-node-config F,\n"
     "  --planner-config F      daemon configs (defaults: config/*.yaml of the repository)\n"
@@ -432,11 +432,12 @@ Fluency fluency(const Record& rec, const std::string& world, const std::optional
 }
 
 int run_fly(int argc, char** argv) {
-  auto args = tn::cli::Args::parse(
-      argc, argv,
-      {"world", "world-info", "mission", "start", "out", "rate-factor", "timeout", "gap-band", "driver-config",
-       "mapper-config", "tracker-config", "planner-node-config", "planner-config", "bin", "domain", "fault", "load", "record"},
-      {"help", "quiet"});
+  auto args =
+      tn::cli::Args::parse(argc, argv,
+                           {"world", "world-info", "mission", "start", "out", "rate-factor", "timeout-s", "gap-band",
+                            "driver-config", "mapper-config", "tracker-config", "planner-node-config", "planner-config",
+                            "bin", "domain", "fault", "load", "record"},
+                           {"help", "quiet"}, {{"timeout", "timeout-s"}});  // --timeout: scripts/fly_batch.py
   if (!args) return bad(args.status().message());
   if (args->has("help")) {
     std::fputs(kHelp, stdout);
@@ -449,11 +450,11 @@ int run_fly(int argc, char** argv) {
   if (!mission) return bad(mission.status().message());
   if (!fs::exists(*world)) return bad("--world '" + *world + "' does not exist");
   if (!fs::exists(*mission)) return bad("--mission '" + *mission + "' does not exist");
-  auto timeout = args->number("timeout", 120.0);
+  auto timeout = args->number("timeout-s", 120.0);
   if (!timeout) return bad(timeout.status().message());
   auto band = args->number("gap-band", 0.5);
   if (!band) return bad(band.status().message());
-  if (!(*timeout > 0) || !(*band > 0)) return bad("--timeout and --gap-band must be > 0");
+  if (!(*timeout > 0) || !(*band > 0)) return bad("--timeout-s and --gap-band must be > 0");
   auto load_n = args->integer("load", 0);
   if (!load_n) return bad(load_n.status().message());
   if (*load_n < 0 || *load_n > 64) return bad("--load must be in [0, 64]");

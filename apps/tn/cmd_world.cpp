@@ -1,8 +1,11 @@
 // `tn world <maze|forest|office> --out PREFIX ...`: writes a world as PREFIX.stl (exact mesh),
-// PREFIX.pcd (surface samples) and PREFIX.yaml (start, goal, bounds, parameters, gaps).
+// PREFIX.pcd (surface samples) and PREFIX.yaml (start, goal, bounds, parameters, gaps);
+// `--mission-out FILE` also writes a mission to the world's goal, ready for `tn fly --mission FILE`.
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <optional>
 #include <string>
 
@@ -34,6 +37,9 @@ constexpr const char* kHelp =
     "  --cloud-spacing M     surface sampling spacing of the PCD [m] (default 0.05; covering radius 0.75x)\n"
     "  --config FILE         YAML with the generator's options (MazeOptions / ForestOptions keys; flags win)\n"
     "  --vehicle FILE        vehicle file to check the gap sizes against (default: config/vehicle.yaml if found)\n"
+    "  --mission-out FILE    also write a mission for `tn fly --mission`: one waypoint at the world's\n"
+    "                        goal, goal_radius 0.3 m, named <kind><walls>-seed<seed> (maze) or\n"
+    "                        <kind>-seed<seed>; parent directories are created\n"
     "  --help                this text\n"
     "\n"
     "exit codes: 0 written, 1 failed (I/O, missing data), 2 bad input\n";
@@ -47,9 +53,29 @@ int failed(const tn::Status& st) {
   return tn::cli::kExitFailed;
 }
 
+/// The mission `scripts/demo.sh` flies: the world's goal as the one waypoint (the planner sees the
+/// mission, never the world file). Numbers as in the world YAML (%.9g).
+tn::Status write_mission(const std::string& path, const std::string& name, const Eigen::Vector3d& goal) {
+  std::error_code ec;
+  if (const auto dir = std::filesystem::path(path).parent_path(); !dir.empty())
+    std::filesystem::create_directories(dir, ec);
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return tn::Error(tn::ErrorCode::kIo, path, ": cannot write: ", std::strerror(errno));
+  auto z = [](double d) { return d == 0 ? 0.0 : d; };
+  std::fprintf(f,
+               "# Mission written by `tn world`: fly to the world's goal. World ENU [m].\n"
+               "name: %s\nid: 1\ngoal_radius: 0.3\nwaypoints:\n  - {p: [%.9g, %.9g, %.9g]}\n",
+               name.c_str(), z(goal.x()), z(goal.y()), z(goal.z()));
+  const bool ok = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !ok) return tn::Error(tn::ErrorCode::kIo, path, ": write failed");
+  return tn::Status::Ok();
+}
+
 int run_world(int argc, char** argv) {
   auto args = tn::cli::Args::parse(
-      argc, argv, {"out", "seed", "walls", "pillars", "wall-spacing", "cloud-spacing", "config", "vehicle"}, {"help"});
+      argc, argv,
+      {"out", "seed", "walls", "pillars", "wall-spacing", "cloud-spacing", "config", "vehicle", "mission-out"},
+      {"help"});
   if (!args) return bad(args.status().message());
   if (args->has("help")) {
     std::fputs(kHelp, stdout);
@@ -138,6 +164,12 @@ int run_world(int argc, char** argv) {
   }
   if (auto st = tn::map::write_world(*world, *out, *spacing); !st.ok()) return failed(st);
   const auto& w = *world;
+  if (args->has("mission-out")) {
+    std::string name = w.kind;
+    if (kind == "maze") name += std::to_string(w.gaps.size());
+    if (kind != "office") name += "-seed" + std::to_string(w.seed);
+    if (auto st = write_mission(args->get("mission-out"), name, w.goal); !st.ok()) return failed(st);
+  }
   std::printf(
       "%s seed %llu: %zu triangles, %zu points, %zu gaps, start (%.3f, %.3f, %.3f), goal (%.3f, %.3f, %.3f) -> "
       "%s.{stl,pcd,yaml}\n",

@@ -160,7 +160,7 @@ class FaultFlight : public ::testing::Test {
                                   (dir_ / "planner_node.yaml").string(),
                                   "--out",
                                   (dir_ / "fly").string(),
-                                  "--timeout",
+                                  "--timeout-s",
                                   std::to_string(timeout_sim_s),
                                   "--bin",
                                   TN_BIN_DIR};

@@ -64,7 +64,7 @@ TEST(Flight, ThreeWallMazeThroughGapsDiscoveredInFlight) {
 
   ChildProcess fly({TN_TOOL, "fly", "--world", (dir / "maze.stl").string(), "--mission",
                     (dir / "mission.yaml").string(), "--driver-config", (dir / "driver.yaml").string(), "--out",
-                    (dir / "fly").string(), "--timeout", "160", "--bin", TN_BIN_DIR},
+                    (dir / "fly").string(), "--timeout-s", "160", "--bin", TN_BIN_DIR},
                    (dir / "fly.out").string(), (dir / "fly.err").string());
   ASSERT_TRUE(fly.started());
   const auto code = fly.wait(420);  // 160 sim s at the default rate factor 0.5, plus start-up
@@ -123,7 +123,7 @@ TEST(Flight, BadlyPlacedStartBesideAndAboveAGapFarToTheSide) {
       << "name: test-bad-start\nid: 1\ngoal_radius: 0.3\nwaypoints:\n  - {p: [7.0, 1.0, 1.5]}\n";
   ChildProcess fly(
       {TN_TOOL, "fly", "--world", (dir / "wall.stl").string(), "--mission", (dir / "mission.yaml").string(), "--out",
-       (dir / "fly").string(), "--timeout", "120", "--bin", TN_BIN_DIR},
+       (dir / "fly").string(), "--timeout-s", "120", "--bin", TN_BIN_DIR},
       (dir / "fly.out").string(), (dir / "fly.err").string());
   ASSERT_TRUE(fly.started());
   const auto code = fly.wait(360);  // 120 sim s at the rate factor 0.5, plus start-up

@@ -316,7 +316,7 @@ TEST_F(DdsSecurity, FlightWithSecurityReachesTheGoal) {
       << "name: sec-flight\nid: 1\nwaypoints:\n  - {p: " << goal << "}\n";
   ScopedEnv e(std::map<std::string, std::string>{{"TN_DDS_DOMAIN", ""}});  // tn fly picks its own
   ChildProcess fly({TN_TOOL, "fly", "--world", prefix + ".stl", "--mission", (dir_ / "maze_mission.yaml").string(),
-                    "--out", (dir_ / "fly").string(), "--timeout", "60"},
+                    "--out", (dir_ / "fly").string(), "--timeout-s", "60"},
                    (dir_ / "fly.out").string(), (dir_ / "fly.err").string());
   const auto code = fly.wait(240);
   ASSERT_TRUE(code.has_value()) << "tn fly did not end";

@@ -270,14 +270,14 @@ class RecordFlight : public ::testing::Test {
       sub.emplace(std::move(*s));
     }
 
-    std::vector<std::string> fly_cmd = {TN_TOOL,     "fly",
-                                        "--world",   (dir_ / "m.stl").string(),
-                                        "--mission", (dir_ / "mission.yaml").string(),
-                                        "--out",     (dir_ / "fly").string(),
-                                        "--timeout", std::to_string(timeout_s_),
-                                        "--bin",     TN_BIN_DIR,
-                                        "--domain",  std::to_string(flight_domain_),
-                                        "--record",  flight().string(),
+    std::vector<std::string> fly_cmd = {TN_TOOL,       "fly",
+                                        "--world",     (dir_ / "m.stl").string(),
+                                        "--mission",   (dir_ / "mission.yaml").string(),
+                                        "--out",       (dir_ / "fly").string(),
+                                        "--timeout-s", std::to_string(timeout_s_),
+                                        "--bin",       TN_BIN_DIR,
+                                        "--domain",    std::to_string(flight_domain_),
+                                        "--record",    flight().string(),
                                         "--quiet"};
     // $TN_RECORD_LIDAR_RANGE: the LiDAR's range_max [m] (test_flight's 6 m: gaps seen late, a longer flight).
     if (const char* r = std::getenv("TN_RECORD_LIDAR_RANGE"); r && *r) {
