@@ -10,8 +10,8 @@
 
 namespace tn::optim::test {
 
-inline HPolytope box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  HPolytope p;
+inline Polytope box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  Polytope p;
   p.A.resize(6, 3);
   p.b.resize(6);
   p.A << Eigen::Matrix3d::Identity(), -Eigen::Matrix3d::Identity();
@@ -29,10 +29,10 @@ struct SlotScene {
   double slot_corridor_half_depth = 0.6;
 
   /// Before the wall, through the slot (a box aligned with it), after the wall.
-  std::vector<HPolytope> corridors() const {
-    std::vector<HPolytope> c;
+  std::vector<Polytope> corridors() const {
+    std::vector<Polytope> c;
     c.push_back(box({-3.0, -2.0, 0.3}, {-wall_half_thickness, 2.0, 2.8}));
-    HPolytope s;
+    Polytope s;
     s.A.resize(6, 3);
     s.b.resize(6);
     const Eigen::Vector3d ex = Eigen::Vector3d::UnitX();

@@ -79,15 +79,15 @@ TEST(Optimize, MalformedProblemsGiveStatus) {
 }
 
 TEST(Polytope, VerticesOfBoxAndOverlap) {
-  const HPolytope b1 = test::box({0, 0, 0}, {2, 1, 1}), b2 = test::box({1.5, 0.5, -1}, {3, 3, 3});
+  const Polytope b1 = test::box({0, 0, 0}, {2, 1, 1}), b2 = test::box({1.5, 0.5, -1}, {3, 3, 3});
   EXPECT_EQ(vertices(b1).cols(), 8);
-  const Eigen::Matrix3Xd v = vertices(intersection(b1, b2));
+  const Eigen::Matrix3Xd v = vertices(b1.intersected(b2));
   ASSERT_EQ(v.cols(), 8);
   for (int i = 0; i < 8; ++i) {
-    EXPECT_LE(max_violation(b1, v.col(i)), 1e-9);
-    EXPECT_LE(max_violation(b2, v.col(i)), 1e-9);
+    EXPECT_LE(b1.max_violation(v.col(i)), 1e-9);
+    EXPECT_LE(b2.max_violation(v.col(i)), 1e-9);
   }
-  EXPECT_EQ(vertices(intersection(b1, test::box({5, 5, 5}, {6, 6, 6}))).cols(), 0);
+  EXPECT_EQ(vertices(b1.intersected(test::box({5, 5, 5}, {6, 6, 6}))).cols(), 0);
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ DenseCheck dense_check(const test::SlotScene& scene, const OptimProblem& prob, c
   }
   for (std::size_t i = 0; i < t.size(); ++i) {
     const auto& pc = t.pieces()[i];
-    const HPolytope poly = normalized(corr[static_cast<std::size_t>(piece_corridor[i])]);
+    const Polytope poly = normalized(corr[static_cast<std::size_t>(piece_corridor[i])]);
     const int n = 400;
     for (int s = 0; s <= n; ++s) {
       const traj::State st = pc.state(pc.duration * s / n);
@@ -121,7 +121,7 @@ TEST(Slot, R3BentCorridorConverges) {
   for (std::size_t i = 0; i < r.traj.size(); ++i) {
     const auto& pc = r.traj.pieces()[i];
     for (int s = 0; s <= 200; ++s)
-      EXPECT_LE(max_violation(prob.corridors[i], pc.position(pc.duration * s / 200)), 1e-3) << "piece " << i;
+      EXPECT_LE(prob.corridors[i].max_violation(pc.position(pc.duration * s / 200)), 1e-3) << "piece " << i;
   }
 }
 

@@ -7,58 +7,6 @@
 
 namespace tn::corridor {
 
-bool Polytope::contains(const Eigen::Vector3d& x, double tol) const {
-  for (int i = 0; i < A.rows(); ++i) {
-    if (A.row(i).dot(x) > b(i) + tol) return false;
-  }
-  return true;
-}
-
-double Polytope::max_violation(const Eigen::Vector3d& x) const {
-  double v = -std::numeric_limits<double>::infinity();
-  for (int i = 0; i < A.rows(); ++i) v = std::max(v, A.row(i).dot(x) - b(i));
-  return v;
-}
-
-Polytope Polytope::shrunk(double d) const {
-  Polytope p = *this;
-  for (int i = 0; i < A.rows(); ++i) p.b(i) -= d * A.row(i).norm();
-  return p;
-}
-
-Polytope Polytope::intersected(const Polytope& other) const {
-  Polytope p;
-  p.A.resize(A.rows() + other.A.rows(), 3);
-  p.b.resize(A.rows() + other.A.rows());
-  p.A << A, other.A;
-  p.b << b, other.b;
-  return p;
-}
-
-Polytope Polytope::box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Polytope p;
-  p.A.resize(6, 3);
-  p.b.resize(6);
-  p.A.setZero();
-  for (int a = 0; a < 3; ++a) {
-    p.A(2 * a, a) = 1;
-    p.b(2 * a) = hi[a];
-    p.A(2 * a + 1, a) = -1;
-    p.b(2 * a + 1) = -lo[a];
-  }
-  return p;
-}
-
-void Polytope::add_plane(const Eigen::Vector3d& n, double c) {
-  const double len = n.norm();
-  if (!(len > 0)) return;
-  const int r = static_cast<int>(A.rows());
-  A.conservativeResize(r + 1, 3);
-  b.conservativeResize(r + 1);
-  A.row(r) = n.transpose() / len;
-  b(r) = c / len;
-}
-
 ChebyshevBall chebyshev_center(const Polytope& p) {
   ChebyshevBall ball;
   const int m = static_cast<int>(p.A.rows());

@@ -501,7 +501,7 @@ double TrajectoryOptimizer::Impl::worst(const traj::Trajectory& t, std::string* 
       if (se3)
         note(kFamCorridor, ellipsoid_violation(poly, st.p, z / fz, prob.radius, prob.half_height), static_cast<int>(i));
       else
-        note(kFamCorridor, max_violation(poly, st.p), static_cast<int>(i));
+        note(kFamCorridor, poly.max_violation(st.p), static_cast<int>(i));
       note(kFamVel, st.v.norm() - prob.v_max, static_cast<int>(i));
       if (dir != nullptr) note(kFamProgress, -st.v.dot(*dir), static_cast<int>(i));
       note(kFamAcc, st.a.norm() - prob.a_max, static_cast<int>(i));
@@ -677,7 +677,7 @@ Status TrajectoryOptimizer::setup(const OptimProblem& problem, const OptimOption
     corr_v[static_cast<std::size_t>(k)] = vertices(s.prob.corridors[static_cast<std::size_t>(k)], vtol);
   for (int k = 0; k + 1 < N; ++k)
     over_v[static_cast<std::size_t>(k)] = vertices(
-        intersection(s.prob.corridors[static_cast<std::size_t>(k)], s.prob.corridors[static_cast<std::size_t>(k + 1)]),
+        s.prob.corridors[static_cast<std::size_t>(k)].intersected(s.prob.corridors[static_cast<std::size_t>(k + 1)]),
         vtol);
   auto centroid = [](const Eigen::Matrix3Xd& V) -> Eigen::Vector3d { return V.rowwise().mean(); };
 

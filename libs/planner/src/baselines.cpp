@@ -164,7 +164,7 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     for (std::size_t i = 0; i < nlegs; ++i) {
       auto c = builder.line(legs[i], legs[i + 1], ctx.maps.points);
       if (!c) return fail(ctx, str("Han baseline: corridor ", i, ": ", c.status().message()));
-      prob.corridors.push_back(optim::HPolytope{c->poly.A, c->poly.b});
+      prob.corridors.push_back(c->poly);
       polys.push_back(std::move(c->poly));
     }
     // Junction guesses: each pruned-path vertex pulled into its two corridors' overlap (shrunk by

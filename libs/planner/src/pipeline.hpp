@@ -98,7 +98,7 @@ struct Context {
 
 /// The corridors a sub-problem's pieces were optimised in, in flight order (for the refinement).
 struct CorridorChain {
-  std::vector<optim::HPolytope> corridors;
+  std::vector<geometry::Polytope> corridors;
   std::vector<int> pieces;  ///< Pieces per corridor.
   traj::PieceKind kind = traj::PieceKind::kR3;
   std::vector<Eigen::Vector3d> progress;  ///< Per corridor: no-backtrack direction (zero: none), or empty.

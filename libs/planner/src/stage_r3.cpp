@@ -38,7 +38,7 @@ Expected<R3Chunk> solve_r3(Context& ctx, const std::vector<Vector3d>& raw_path, 
         legs.insert(legs.begin() + static_cast<std::ptrdiff_t>(i) + 1, 0.5 * (legs[i] + legs[i + 1]));
         continue;
       }
-      prob.corridors.push_back(optim::to_hpolytope(c->poly));
+      prob.corridors.push_back(c->poly);
       ++i;
     }
     return Status::Ok();

@@ -275,7 +275,7 @@ Expected<Se3Block> solve_se3(Context& ctx, const std::vector<Vector3d>& q, doubl
   prob.free_tail_vaj = !tail_fixed;
   if (head_fixed) prob.head = *ctx.fixed_head;
   if (tail_fixed) prob.tail = *ctx.fixed_tail;
-  for (const auto& p : polys) prob.corridors.push_back(optim::to_hpolytope(p));
+  prob.corridors.insert(prob.corridors.end(), polys.begin(), polys.end());
   // The directions go with the block's corridors to the refinement, which enforces them; the block's
   // own solve only has to be feasible (a loop there is a fine initial guess, and forbidding it makes
   // the short, end-constrained block infeasible far more often).

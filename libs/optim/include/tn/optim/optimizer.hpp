@@ -52,7 +52,7 @@ struct OptimProblem {
   traj::State tail;                             ///< End state (p fixed; v, a, j fixed unless free_tail_vaj).
   bool free_head_vaj = false;                   ///< v, a, j at the head become variables (initial guess: head.v/a/j).
   bool free_tail_vaj = false;                   ///< v, a, j at the tail become variables (initial guess: tail.v/a/j).
-  std::vector<HPolytope> corridors;             ///< In flight order; consecutive ones must overlap. Rows any norm.
+  std::vector<Polytope> corridors;              ///< In flight order; consecutive ones must overlap. Rows any norm.
   std::vector<int> pieces_per_corridor;         ///< Empty: OptimOptions::default_pieces_per_corridor each.
   traj::PieceKind kind = traj::PieceKind::kR3;  ///< kR3: p(t) ∈ P (caller shrank P by r); kSE3: eq. (6).
   /// Optional, one entry per corridor: the constraint kind of that corridor's pieces (a joint problem
