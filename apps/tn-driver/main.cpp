@@ -74,6 +74,7 @@ void usage(FILE* out) {
                "  --domain N            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
                "  --log-level L         debug|info|warn|error (info)\n"
                "  --replay FILE.mcap    backend replay of this recording (overrides backend and replay.file)\n"
+               "  --check-config        read and check the config and vehicle files, then exit (0: valid)\n"
                "Recording: `tn record FILE.mcap` (every topic on the bus) or `tn fly --record FILE.mcap`.\n");
 }
 
@@ -390,7 +391,7 @@ int main(int argc, char** argv) {
   tn::log::set_name(kNode);
   auto args = tn::cli::Args::parse(
       argc, argv, {"config", "world", "vehicle", "profile", "domain", "start", "rate-factor", "log-level", "replay"},
-      {"help"});
+      {"help", "check-config"});
   if (!args) return fail(2, args.status());
   if (args->has("help")) {
     usage(stdout);
@@ -436,6 +437,7 @@ int main(int argc, char** argv) {
     opt.backend = "replay";
     opt.replay_file = args->get("replay");
   }
+  if (args->has("check-config")) return 0;  // `tn config check`: the config read and checked
   if (opt.backend == "replay") return run_replay(opt, *args);
   tn::map::TriangleMesh world;
   if (!opt.world_file.empty()) {

@@ -72,10 +72,10 @@ struct PendingScan {
 
 int main(int argc, char** argv) {
   tn::log::set_name("tn-mapper");
-  auto args = tn::cli::Args::parse(argc, argv, {"config", "vehicle"}, {"help"});
+  auto args = tn::cli::Args::parse(argc, argv, {"config", "vehicle"}, {"help", "check-config"});
   if (!args) return fail(2, args.status());
   if (args->has("help")) {
-    std::printf("usage: tn-mapper --config config/mapper.yaml [--vehicle config/vehicle.yaml]\n");
+    std::printf("usage: tn-mapper --config config/mapper.yaml [--vehicle config/vehicle.yaml] [--check-config]\n");
     return 0;
   }
   const std::string config_path = args->get("config", tn::find_repo_file("config/mapper.yaml"));
@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
   if (!cfg) return fail(2, cfg.status());
   auto core = tn::mapper::MapperCore::create(cfg->mapper);
   if (!core) return fail(2, core.status());
+  if (args->has("check-config")) return 0;  // `tn config check`: the config read and checked
 
   auto stop = tt::ShutdownFlag::install();
   if (!stop) return fail(1, stop.status());

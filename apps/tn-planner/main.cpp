@@ -203,12 +203,12 @@ void fill_status(const tn::planner::NodeStatus& n, tn_msgs::PlannerStatus& s) {
 
 int main(int argc, char** argv) {
   tn::log::set_name("tn-planner");
-  auto args = tn::cli::Args::parse(argc, argv, {"config", "planner", "vehicle", "mission"}, {"help"});
+  auto args = tn::cli::Args::parse(argc, argv, {"config", "planner", "vehicle", "mission"}, {"help", "check-config"});
   if (!args) return fail(2, args.status());
   if (args->has("help")) {
     std::printf(
         "usage: tn-planner --config config/planner_node.yaml [--planner config/planner.yaml] [--vehicle FILE] "
-        "[--mission config/missions/X.yaml]\n");
+        "[--mission config/missions/X.yaml] [--check-config]\n");
     return 0;
   }
   auto cfg = load_config(args->get("config", tn::find_repo_file("config/planner_node.yaml")));
@@ -241,6 +241,7 @@ int main(int argc, char** argv) {
     auto probe = tn::planner::RecedingPlanner::create(*vehicle, *popt, cfg->receding);
     if (!probe) return fail(2, probe.status());
   }
+  if (args->has("check-config")) return 0;  // `tn config check`: every file read and checked
 
   auto stop = tt::ShutdownFlag::install();
   if (!stop) return fail(1, stop.status());

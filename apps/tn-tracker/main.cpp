@@ -71,7 +71,8 @@ void usage(FILE* out) {
                "  --vehicle FILE.yaml   vehicle (default $TN_VEHICLE or config/vehicle.yaml)\n"
                "  --profile FILE.xml    DDS profiles (default $TN_DDS_PROFILE or config/dds/threadneedle.xml)\n"
                "  --domain N            DDS domain (default $TN_DDS_DOMAIN, else the profile's <domainId>, else 73)\n"
-               "  --log-level L         debug|info|warn|error (info)\n");
+               "  --log-level L         debug|info|warn|error (info)\n"
+               "  --check-config        read and check the config and vehicle files, then exit (0: valid)\n");
 }
 
 std::string resolve_path(const std::string& p) {
@@ -136,7 +137,8 @@ class LoopTimes {
 
 int main(int argc, char** argv) {
   tn::log::set_name(kNode);
-  auto args = tn::cli::Args::parse(argc, argv, {"config", "vehicle", "profile", "domain", "log-level"}, {"help"});
+  auto args = tn::cli::Args::parse(argc, argv, {"config", "vehicle", "profile", "domain", "log-level"},
+                                   {"help", "check-config"});
   if (!args) return fail(2, args.status());
   if (args->has("help")) {
     usage(stdout);
@@ -163,6 +165,7 @@ int main(int argc, char** argv) {
   }
   auto core = tc::TrackerCore::create(*vehicle, opt);
   if (!core) return fail(2, core.status());
+  if (args->has("check-config")) return 0;  // `tn config check`: the config read and checked
   tn::log::info("MPC N = ", opt.mpc.horizon, " x ", opt.mpc.dt_s, " s at ", opt.rate_hz, " Hz; planner heartbeat '",
                 opt.planner_node, "' timeout ", opt.supervisor.heartbeat_timeout_s, " s");
 

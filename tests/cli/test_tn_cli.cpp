@@ -1,9 +1,11 @@
 // `tn` as a user runs it: the version, `tn help CMD` = `tn CMD --help` for every command, the
-// deprecated `fly --timeout` spelling, and `tn world --mission-out` writing the mission that
-// `tn mission check` and `tn fly --mission` take.
+// deprecated `fly --timeout` spelling, `tn world --mission-out` writing the mission that
+// `tn mission check` and `tn fly --mission` take, and `tn config check` / `tn config show`.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -108,6 +110,75 @@ TEST_F(WorldMission, FlyTakesTimeoutSAndTheOldSpellingWithAWarning) {
   const CliRun bad = run_tn("fly" + files + " --timeout=abc");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--timeout-s = 'abc' is not a number"), std::string::npos) << bad.err;
+}
+
+}  // namespace
+
+namespace {
+
+std::string repo(const std::string& rel) { return std::string(TN_SOURCE_DIR) + "/" + rel; }
+
+TEST(TnConfig, TheShippedConfigFilesAreValid) {
+  for (const char* f :
+       {"config/planner.yaml", "config/vehicle.yaml", "config/missions/maze3.yaml", "config/driver.yaml",
+        "config/mapper.yaml", "config/tracker.yaml", "config/planner_node.yaml"}) {
+    const CliRun r = run_tn("config check " + repo(f));
+    EXPECT_EQ(r.code, 0) << f << ": " << r.err;
+    EXPECT_NE(r.out.find("valid"), std::string::npos) << f << ": " << r.out;
+  }
+}
+
+TEST(TnConfig, ABadFileIsBadInputWithOneLineNamingFileLineAndKey) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "tn_cli_config";
+  fs::create_directories(dir);
+  std::ofstream(dir / "planner.yaml") << "optim_se3:\n  lbfgs:\n    max_iterations: 100001\n";
+  CliRun r = run_tn("config check " + (dir / "planner.yaml").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("planner.yaml:3: optim_se3.lbfgs.max_iterations = 100001 is outside [1, 100000]"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // A daemon's config, checked by the daemon's own loader.
+  {
+    std::ifstream in(repo("config/tracker.yaml"));
+    std::ofstream out(dir / "tracker.yaml");
+    out << in.rdbuf() << "\nbogus_key: 1\n";
+  }
+  r = run_tn("config check " + (dir / "tracker.yaml").string());
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("bogus_key"), std::string::npos) << r.err;
+  std::ofstream(dir / "other.yaml") << "a: 1\n";
+  r = run_tn("config check " + (dir / "other.yaml").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--kind"), std::string::npos) << r.err;
+  r = run_tn("config check " + (dir / "other.yaml").string() + " --kind planner");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown key 'a'"), std::string::npos) << r.err;
+}
+
+TEST(TnConfig, ShowPlannerListsEveryKeyAndIsTheReferenceInDocs) {
+  const CliRun r = run_tn("config show planner");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("| `optim_se3.lbfgs.max_iterations` |  | 400 | [1, 100000] | L-BFGS iteration cap |"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("| `search.mode` |"), std::string::npos);
+  EXPECT_NE(r.out.find("| `se3_attempts[].pieces` |"), std::string::npos);
+  EXPECT_NE(r.out.find("| `verify.safety_margin` | m | 0.04 | [0, 1] |"), std::string::npos);
+  const std::string doc = tn::test::slurp(repo("docs/config.md"));
+  EXPECT_NE(doc.find(r.out), std::string::npos) << "docs/config.md is not `tn config show planner` (regenerate it)";
+  // --from shows a file's values.
+  const CliRun f = run_tn("config show planner --from " + repo("config/planner.yaml"));
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_NE(f.out, r.out);
+}
+
+TEST_F(WorldMission, TnConfigCheckKnowsAWorldFileAndAMission) {
+  CliRun r = run_tn("config check " + (dir_ / "w.yaml").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("valid world config"), std::string::npos) << r.out;
+  r = run_tn("config check " + (dir_ / "sub" / "m.yaml").string() + " --kind mission");
+  EXPECT_EQ(r.code, 0) << r.err;
 }
 
 }  // namespace

@@ -29,26 +29,10 @@ Eigen::Matrix3d segment_frame(const Eigen::Vector3d& d) {
 }
 }  // namespace
 
-Status CorridorOptions::validate() const {
-  for (int a = 0; a < 3; ++a) {
-    if (!(box_half_extents_m[a] > 0 && box_half_extents_m[a] <= 100)) {
-      return InvalidArgument("CorridorOptions.box_half_extents_m = [", box_half_extents_m.transpose(),
-                             "] must lie in (0, 100] m");
-    }
-  }
-  if (!(point_margin_m >= 0 && point_margin_m <= 10)) {
-    return InvalidArgument("CorridorOptions.point_margin_m = ", point_margin_m, " is outside [0, 10] m");
-  }
-  if (max_planes < 1 || max_planes > 10000) {
-    return InvalidArgument("CorridorOptions.max_planes = ", max_planes, " is outside [1, 10000]");
-  }
-  return Status::Ok();
-}
+Status CorridorOptions::validate() const { return fields::check(*this, "CorridorOptions"); }
 
 Status CorridorOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("box_half_extents", box_half_extents_m, Range::OpenClosed(0, 100), "m"));
-  TN_RETURN_IF_ERROR(node.get("point_margin", point_margin_m, Range::Closed(0, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("max_planes", max_planes, Range::Closed(1, 10000)));
+  TN_RETURN_IF_ERROR(fields::load(*this, node));
   return validate();
 }
 

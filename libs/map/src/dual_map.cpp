@@ -9,13 +9,9 @@
 
 namespace tn::map {
 
-Status DualMapOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("lrm_resolution", lrm_resolution_m, Range::Closed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("hrm_resolution", hrm_resolution_m, Range::Closed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("inflation_cells", inflation_cells, Range::Closed(0, 10)));
-  TN_RETURN_IF_ERROR(node.get("point_bucket", point_bucket_m, Range::Closed(0.01, 10), "m"));
-  return Status::Ok();
-}
+Status DualMapOptions::load(const ConfigNode& node) { return fields::load(*this, node); }
+
+Status DualMapOptions::validate() const { return fields::check(*this, "DualMapOptions"); }
 
 namespace {
 Status check_grid(const char* name, const Aabb& b, double res, std::size_t max_cells) {

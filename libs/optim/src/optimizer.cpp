@@ -97,78 +97,14 @@ void OptimProblem::set_vehicle(const VehicleConfig& v) {
 
 // ------------------------------------------------------------------------------------------------
 Status OptimOptions::load(const ConfigNode& node) {
-  const auto nonneg = Range::Closed(0, 1e12);
-  TN_RETURN_IF_ERROR(node.get("weights.time", weight_time, nonneg, "1/s"));
-  TN_RETURN_IF_ERROR(node.get("weights.energy", weight_energy, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.corridor", weight_corridor, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.velocity", weight_velocity, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.acceleration", weight_acceleration, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.jerk", weight_jerk, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.thrust", weight_thrust, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.body_rate", weight_body_rate, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("weights.progress", weight_progress, nonneg, ""));
-  TN_RETURN_IF_ERROR(node.get("body_rate_includes_yaw", body_rate_includes_yaw));
-  TN_RETURN_IF_ERROR(node.get("weights.free_end", weight_free_end, nonneg, "1/(m/s)^2"));
-  TN_RETURN_IF_ERROR(node.get("weights.free_end_acc", weight_free_end_acc, nonneg, "1/(m/s^2)^2"));
-  TN_RETURN_IF_ERROR(node.get("weights.free_end_jerk", weight_free_end_jerk, nonneg, "1/(m/s^3)^2"));
-  TN_RETURN_IF_ERROR(node.get("penalties_per_time", penalties_per_time));
-  TN_RETURN_IF_ERROR(node.get("samples_per_piece", samples_per_piece, Range::Closed(2, 256)));
-  TN_RETURN_IF_ERROR(node.get("corridor_margin", corridor_margin_m, Range::Closed(0, 1), "m"));
-  TN_RETURN_IF_ERROR(node.get("penalty_smoothing", penalty_smoothing, Range::OpenClosed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("yaw_rate_epsilon", yaw_rate_epsilon_mps, Range::OpenClosed(0, 10), "m/s"));
-  TN_RETURN_IF_ERROR(node.get("default_pieces_per_corridor", default_pieces_per_corridor, Range::Closed(1, 8)));
-  TN_RETURN_IF_ERROR(node.get("initial_speed_fraction", initial_speed_fraction, Range::OpenClosed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("lbfgs.memory", lbfgs_memory, Range::Closed(1, 64)));
-  TN_RETURN_IF_ERROR(node.get("lbfgs.max_iterations", max_iterations, Range::Closed(1, 100000)));
-  TN_RETURN_IF_ERROR(node.get("lbfgs.gradient_tolerance", gradient_tolerance, Range::ClosedOpen(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("lbfgs.relative_cost_tolerance", relative_cost_tolerance, Range::ClosedOpen(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("lbfgs.max_linesearch", max_linesearch, Range::Closed(1, 200)));
-  TN_RETURN_IF_ERROR(node.get("max_penalty_escalations", max_penalty_escalations, Range::Closed(0, 10)));
-  TN_RETURN_IF_ERROR(node.get("penalty_escalation_factor", penalty_escalation_factor, Range::Closed(1, 1000), ""));
-  TN_RETURN_IF_ERROR(node.get("check.samples_per_piece", check_samples_per_piece, Range::Closed(2, 4096)));
-  TN_RETURN_IF_ERROR(node.get("check.corridor_tolerance", corridor_tolerance_m, Range::Closed(0, 1), "m"));
-  TN_RETURN_IF_ERROR(node.get("check.limit_tolerance_rel", limit_tolerance_rel, Range::Closed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("limit_margin_rel", limit_margin_rel, Range::ClosedOpen(0, 0.5), ""));
+  TN_RETURN_IF_ERROR(fields::load(*this, node));
   return validate();
 }
 
 Status OptimOptions::validate() const {
-  const double w[] = {weight_time, weight_energy, weight_corridor,  weight_velocity, weight_acceleration,
-                      weight_jerk, weight_thrust, weight_body_rate, weight_progress};
-  for (double v : w)
-    if (!(v >= 0.0) || !std::isfinite(v)) return InvalidArgument("OptimOptions: weights must be finite and >= 0");
-  if (samples_per_piece < 2 || samples_per_piece > 256)
-    return InvalidArgument("OptimOptions: samples_per_piece = ", samples_per_piece, " is outside [2, 256]");
-  if (!(corridor_margin_m >= 0.0 && corridor_margin_m <= 1.0))
-    return InvalidArgument("OptimOptions: corridor_margin = ", corridor_margin_m, " is outside [0, 1] m");
-  if (!(penalty_smoothing > 0.0 && penalty_smoothing <= 1.0))
-    return InvalidArgument("OptimOptions: penalty_smoothing = ", penalty_smoothing, " is outside (0, 1]");
-  if (!(yaw_rate_epsilon_mps > 0.0 && yaw_rate_epsilon_mps <= 10.0))
-    return InvalidArgument("OptimOptions: yaw_rate_epsilon = ", yaw_rate_epsilon_mps, " is outside (0, 10] m/s");
-  if (default_pieces_per_corridor < 1 || default_pieces_per_corridor > 8)
-    return InvalidArgument("OptimOptions: default_pieces_per_corridor is outside [1, 8]");
-  if (!(initial_speed_fraction > 0.0 && initial_speed_fraction <= 1.0))
-    return InvalidArgument("OptimOptions: initial_speed_fraction is outside (0, 1]");
-  if (lbfgs_memory < 1 || lbfgs_memory > 64) return InvalidArgument("OptimOptions: lbfgs.memory is outside [1, 64]");
-  if (max_iterations < 1 || max_iterations > 100000)
-    return InvalidArgument("OptimOptions: lbfgs.max_iterations is outside [1, 100000]");
+  TN_RETURN_IF_ERROR(fields::check(*this, "OptimOptions"));
   if (!(max_solve_time_s >= 0.0) || !std::isfinite(max_solve_time_s))
     return InvalidArgument("OptimOptions: max_solve_time_s must be finite and >= 0");
-  if (!(gradient_tolerance >= 0.0 && gradient_tolerance < 1.0) ||
-      !(relative_cost_tolerance >= 0.0 && relative_cost_tolerance < 1.0))
-    return InvalidArgument("OptimOptions: lbfgs tolerances must lie in [0, 1)");
-  if (max_linesearch < 1 || max_linesearch > 200)
-    return InvalidArgument("OptimOptions: lbfgs.max_linesearch is outside [1, 200]");
-  if (max_penalty_escalations < 0 || max_penalty_escalations > 10)
-    return InvalidArgument("OptimOptions: max_penalty_escalations is outside [0, 10]");
-  if (!(penalty_escalation_factor >= 1.0 && penalty_escalation_factor <= 1000.0))
-    return InvalidArgument("OptimOptions: penalty_escalation_factor is outside [1, 1000]");
-  if (check_samples_per_piece < 2 || check_samples_per_piece > 4096)
-    return InvalidArgument("OptimOptions: check.samples_per_piece is outside [2, 4096]");
-  if (!(limit_margin_rel >= 0.0 && limit_margin_rel < 0.5))
-    return InvalidArgument("OptimOptions: limit_margin_rel is outside [0, 0.5)");
-  if (!(corridor_tolerance_m >= 0.0) || !(limit_tolerance_rel >= 0.0))
-    return InvalidArgument("OptimOptions: check tolerances must be >= 0");
   return Status::Ok();
 }
 

@@ -113,21 +113,9 @@ const char* to_string(Violation::Kind kind) {
   return "?";
 }
 
-Status VerifierOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("safety_margin", safety_margin_m, Range::Closed(0, 1), "m"));
-  TN_RETURN_IF_ERROR(node.get("max_step", max_step_m, Range::OpenClosed(0, 1), "m"));
-  TN_RETURN_IF_ERROR(node.get("continuity_tol", continuity_tol, Range::Closed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("check_limits", check_limits));
-  TN_RETURN_IF_ERROR(node.get("limit_rel_tol", limit_rel_tol, Range::Closed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("min_samples_per_piece", min_samples_per_piece, Range::Closed(2, 100000)));
-  TN_RETURN_IF_ERROR(node.get("clearance_skipping", clearance_skipping));
-  TN_RETURN_IF_ERROR(node.get("clearance_lookahead", clearance_lookahead_m, Range::OpenClosed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("stop_at_first_violation", stop_at_first_violation));
-  TN_RETURN_IF_ERROR(node.get("max_samples", max_samples, Range::Closed(1000, 1e9)));
-  TN_RETURN_IF_ERROR(node.get("yaw_v_min", yaw_v_min_mps, Range::OpenClosed(0, 10), "m/s"));
-  TN_RETURN_IF_ERROR(node.get("check_yaw_rate", check_yaw_rate));
-  return Status::Ok();
-}
+Status VerifierOptions::load(const ConfigNode& node) { return fields::load(*this, node); }
+
+Status VerifierOptions::validate() const { return fields::check(*this, "VerifierOptions"); }
 
 std::string VerifyReport::summary() const {
   std::string s;

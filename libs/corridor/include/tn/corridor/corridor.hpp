@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/corridor/polytope.hpp"
 #include "tn/map/point_index.hpp"
@@ -51,7 +52,15 @@ struct CorridorOptions {
   /// Most obstacle half-spaces per polytope (the 6 box planes come on top), [1, 10000].
   int max_planes = 64;
 
-  /// Keys: box_half_extents [m] ([x, y, z]), point_margin [m], max_planes.
+  /// The one list of keys, bounds and units (tn/core/fields.hpp): load, validate and docs.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("box_half_extents", box_half_extents_m, Range::OpenClosed(0, 100), "m",
+      "half-extents of the local box around the seed");
+    f("point_margin", point_margin_m, Range::Closed(0, 10), "m", "obstacle points are balls of this radius");
+    f("max_planes", max_planes, Range::Closed(1, 10000), "", "most obstacle half-spaces per polytope (+ 6 box planes)");
+  }
+  /// Reads the keys of `fields` present in `node`, then validate().
   Status load(const ConfigNode& node);
   Status validate() const;
 };

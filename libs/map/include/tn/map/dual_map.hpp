@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/aabb.hpp"
@@ -27,8 +28,18 @@ struct DualMapOptions {
   double point_bucket_m = 0.25;           ///< Bucket edge of the PointIndex [m], [0.01, 10].
   std::size_t max_cells = 1'000'000'000;  ///< Refuse grids larger than this (memory guard), per map.
 
-  /// Keys: lrm_resolution, hrm_resolution [m], inflation_cells, point_bucket [m].
+  /// The one list of keys, bounds and units (tn/core/fields.hpp); max_cells is not a key.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("lrm_resolution", lrm_resolution_m, Range::Closed(0, 5), "m", "LRM voxel edge; 0: the body radius r");
+    f("hrm_resolution", hrm_resolution_m, Range::Closed(0, 5), "m", "HRM voxel edge; 0: the body half-height h");
+    f("inflation_cells", inflation_cells, Range::Closed(0, 10), "cells", "Chebyshev inflation of both maps");
+    f("point_bucket", point_bucket_m, Range::Closed(0.01, 10), "m", "bucket edge of the obstacle point index");
+  }
+  /// Reads the keys of `fields` present in `node`.
   Status load(const ConfigNode& node);
+  /// Checks every bound of `fields`.
+  Status validate() const;
 };
 
 struct DualMap {

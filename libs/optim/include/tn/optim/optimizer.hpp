@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/optim/lbfgs.hpp"
@@ -130,15 +131,58 @@ struct OptimOptions {
   double corridor_tolerance_m = 1e-3;  ///< Largest accepted face violation [m], [0, 1].
   double limit_tolerance_rel = 0.02;   ///< Largest accepted limit violation, relative to the limit, [0, 1].
 
-  /// Reads any subset of the keys below (a missing key keeps its default):
-  ///   weights: {time, energy, corridor, velocity, acceleration, jerk, thrust, body_rate}
-  ///   samples_per_piece, corridor_margin, penalty_smoothing, yaw_rate_epsilon,
-  ///   default_pieces_per_corridor, initial_speed_fraction,
-  ///   lbfgs: {memory, max_iterations, gradient_tolerance, relative_cost_tolerance, max_linesearch},
-  ///   max_penalty_escalations, penalty_escalation_factor,
-  ///   check: {samples_per_piece, corridor_tolerance, limit_tolerance_rel}
+  /// The one list of config keys, bounds, units and descriptions (tn/core/fields.hpp): load(),
+  /// validate() and `tn config show planner` are derived from it. Any subset of the keys may be
+  /// given; a missing key keeps its default.
+  template <typename Fields>
+  void fields(Fields& f) {
+    const Range nonneg = Range::Closed(0, 1e12);
+    f("weights.time", weight_time, nonneg, "1/s", "time weight rho, per second of duration");
+    f("weights.energy", weight_energy, nonneg, "", "per m^2/s^7 of the integral of |snap|^2");
+    f("weights.corridor", weight_corridor, nonneg, "", "per m*s of corridor violation");
+    f("weights.velocity", weight_velocity, nonneg, "", "per (m/s)*s of velocity-limit violation");
+    f("weights.acceleration", weight_acceleration, nonneg, "", "per (m/s^2)*s of acceleration-limit violation");
+    f("weights.jerk", weight_jerk, nonneg, "", "per (m/s^3)*s of jerk-limit violation");
+    f("weights.thrust", weight_thrust, nonneg, "", "per (m/s^2)*s of thrust-limit violation");
+    f("weights.body_rate", weight_body_rate, nonneg, "", "per (rad/s)*s of body-rate-limit violation");
+    f("weights.progress", weight_progress, nonneg, "", "per (m/s)*s of backward speed along a progress direction");
+    f("body_rate_includes_yaw", body_rate_includes_yaw,
+      "limit the full body rate including the tangent heading's yaw rate (false: only the tilt rate, as the "
+      "verifier)");
+    f("weights.free_end", weight_free_end, nonneg, "1/(m/s)^2", "pull of a free end velocity towards its guess");
+    f("weights.free_end_acc", weight_free_end_acc, nonneg, "1/(m/s^2)^2", "pull of a free end acceleration to 0");
+    f("weights.free_end_jerk", weight_free_end_jerk, nonneg, "1/(m/s^3)^2", "pull of a free end jerk to 0");
+    f("penalties_per_time", penalties_per_time,
+      "penalties integrated over time (GCOPTER) rather than summed per sample");
+    f("samples_per_piece", samples_per_piece, Range::Closed(2, 256), "", "trapezoid intervals per piece");
+    f("corridor_margin", corridor_margin_m, Range::Closed(0, 1), "m", "safety margin: faces are b - margin");
+    f("penalty_smoothing", penalty_smoothing, Range::OpenClosed(0, 1), "",
+      "mu of the smoothed penalty, in each constraint's unit");
+    f("yaw_rate_epsilon", yaw_rate_epsilon_mps, Range::OpenClosed(0, 10), "m/s", "epsilon of the regularised yaw rate");
+    f("default_pieces_per_corridor", default_pieces_per_corridor, Range::Closed(1, 8), "",
+      "pieces per corridor when the problem does not say");
+    f("initial_speed_fraction", initial_speed_fraction, Range::OpenClosed(0, 1), "",
+      "initial durations: distance / (fraction * v_max)");
+    f("lbfgs.memory", lbfgs_memory, Range::Closed(1, 64), "", "L-BFGS memory");
+    f("lbfgs.max_iterations", max_iterations, Range::Closed(1, 100000), "", "L-BFGS iteration cap");
+    f("lbfgs.gradient_tolerance", gradient_tolerance, Range::ClosedOpen(0, 1), "", "relative infinity-norm");
+    f("lbfgs.relative_cost_tolerance", relative_cost_tolerance, Range::ClosedOpen(0, 1), "",
+      "relative decrease over 3 iterations");
+    f("lbfgs.max_linesearch", max_linesearch, Range::Closed(1, 200), "", "line-search steps per iteration");
+    f("max_penalty_escalations", max_penalty_escalations, Range::Closed(0, 10), "",
+      "warm restarts with the violated families' weights multiplied");
+    f("penalty_escalation_factor", penalty_escalation_factor, Range::Closed(1, 1000), "", "factor of each escalation");
+    f("check.samples_per_piece", check_samples_per_piece, Range::Closed(2, 4096), "",
+      "dense resampling of the feasibility verdict");
+    f("check.corridor_tolerance", corridor_tolerance_m, Range::Closed(0, 1), "m", "largest accepted face violation");
+    f("check.limit_tolerance_rel", limit_tolerance_rel, Range::Closed(0, 1), "",
+      "largest accepted limit violation, relative to the limit");
+    f("limit_margin_rel", limit_margin_rel, Range::ClosedOpen(0, 0.5), "",
+      "the limit penalties aim this much inside every limit");
+  }
+  /// Reads the keys of `fields` present in `node`, then validate().
   Status load(const ConfigNode& node);
-  /// Checks the documented bounds.
+  /// Checks every bound of `fields` and max_solve_time_s (not a key).
   Status validate() const;
 };
 

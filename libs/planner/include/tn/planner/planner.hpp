@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/corridor/corridor.hpp"
@@ -54,12 +55,23 @@ Expected<Method> parse_method(const std::string& text);
 struct Se3Attempt {
   int pieces_per_corridor = 2;    ///< [1, 8].
   double end_weight_scale = 1.0;  ///< Multiplies the free-end regularisation weights, [1e-3, 1e6].
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("pieces", pieces_per_corridor, Range::Closed(1, 8), "", "MINCO pieces per corridor");
+    f("end_weight_scale", end_weight_scale, Range::Closed(1e-3, 1e6), "",
+      "multiplies the free-end regularisation weights");
+  }
 };
 
 /// One rung of the R3 chunk ladder.
 struct R3Attempt {
   double max_leg_m = 3.0;  ///< Longest straight leg of the corridor chain [m], (0, 20].
   int pieces_per_leg = 1;  ///< [1, 8].
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("max_leg", max_leg_m, Range::OpenClosed(0, 20), "m", "longest straight leg of the corridor chain");
+    f("pieces", pieces_per_leg, Range::Closed(1, 8), "", "MINCO pieces per leg");
+  }
 };
 
 struct PlannerOptions {
@@ -109,6 +121,48 @@ struct PlannerOptions {
   bool bounds_set = false;  ///< Map bounds from config (`bounds: {min, max}`) instead of the cloud's box.
   map::Aabb bounds;         ///< [m], ENU.
 
+  /// The one list of the keys of config/planner.yaml (tn/core/fields.hpp): load(), validate() and
+  /// `tn config show planner` derive from it; `bounds` is read by load() itself.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f.choice("method", method, {{"mr", Method::kMr}, {"han", Method::kHan}, {"r3", Method::kR3}},
+             "mr: the paper's MR-search; han, r3: the baselines");
+    f.group("map", map);
+    f.group("search", search);
+    f.group("corridor", corridor);
+    f.group("optim_se3", optim_se3);
+    f.group("optim_r3", optim_r3);
+    f.group("optim_refine", optim_refine);
+    f.group("verify", verify);
+    f("lqmt.rho", lqmt.rho, Range::OpenClosed(0, 1e12), "m^2/s^8", "time weight of the global LQMT trajectory");
+    f("segment_pad", segment_pad_m, Range::Closed(0, 5), "m", "padding of colliding runs into LRM-free space");
+    f("search_window_retries", search_window_retries, Range::Closed(0, 10), "",
+      "a window the searches exhaust is grown this often");
+    f("search_window_growth", search_window_growth, Range::Closed(1, 100), "", "... by this factor each time");
+    f("line_seed_range", line_seed_range_m, Range::Closed(0, 5), "m", "d_c of the line seed; 0: 2r");
+    f("min_line_seed", min_line_seed_m, Range::Closed(0, 2), "m", "shortest line seed");
+    f("corridor_margin", corridor_margin_m, Range::Closed(0, 0.2), "m",
+      "corridor planes keep the verifier margin + this from every point");
+    f("nominal_speed", nominal_speed_mps, Range::Closed(0, 30), "m/s", "initial-guess speed; 0: v_max / 2");
+    f("max_leg", max_leg_m, Range::OpenClosed(0, 20), "m", "longest straight leg of the baselines' corridor chains");
+    f("se3_approach", se3_approach_m, Range::Closed(0, 5), "m",
+      "path kept in an SE(3) block on each side of a narrow place");
+    f("run_up_accel", run_up_accel_mps2, Range::OpenClosed(0, 100), "m/s^2",
+      "SE(3) end-speed reference: v^2 = 2 * this * room");
+    f("timeout", timeout_s, Range::OpenClosed(0, 3600), "s", "deadline of one plan; every stage honours it");
+    f("se3_threads", se3_threads, Range::Closed(0, 64), "", "threads solving SE(3) sub-problems; 0: one per core");
+    f("se3_seed_lengths", se3_seed_lengths, Range::Closed(0.05, 5), "m", 8,
+      "other line-seed lengths tried when every rung failed");
+    f("se3_blocked_seed", se3_blocked_seed, "then a seed through the waypoints where the sphere does not fit");
+    f("refine", refine, "run the joint refinement (off: the stitched trajectory is the plan)");
+    f("block_progress", block_progress, "forbid backward motion along a block's line seed (no wind-up loops)");
+    f("progress_tolerance", progress_tolerance_m, Range::Closed(0, 1), "m",
+      "where the HRS path backtracks by at most this");
+    f.list("se3_attempts", se3_attempts, 1, 8, "the solver ladder of an SE(3) block");
+    f.list("r3_attempts", r3_attempts, 1, 8, "the solver ladder of an R3 chunk");
+    f.note({"bounds.min, bounds.max", "[x, y, z]", "m", "unset", "each in [-1e5, 1e5], max > min",
+            "map bounds instead of the cloud's box"});
+  }
   /// Reads every key of a planner config map (see config/planner.yaml), then validate().
   Status load(const ConfigNode& node);
   /// Checks every bound (also of the nested options); the message names the field.

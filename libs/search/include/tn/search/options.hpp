@@ -14,6 +14,7 @@
 #include <cstdint>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 
 namespace tn::search {
@@ -52,7 +53,24 @@ struct SearchOptions {
   /// bench_search); false starts two std::threads per call.
   bool persistent_workers = true;
 
-  /// Reads the keys above from `node` (all optional; absent keys keep their defaults).
+  /// The one list of keys, bounds and units (tn/core/fields.hpp): load, validate and docs.
+  template <typename Fields>
+  void fields(Fields& f) {
+    const Range budget = Range::Closed(1, 2e9);
+    f("lrs_max_expansions", lrs_max_expansions, budget, "expansions", "node-expansion budget of the LRS (cell r)");
+    f("hrs_max_expansions", hrs_max_expansions, budget, "expansions", "node-expansion budget of the HRS (cell h)");
+    f("window_margin", window_margin_m, Range::Closed(0, 100), "m",
+      "each search is restricted to the box around start and goal grown by this much");
+    f("batch_expansions", batch_expansions, Range::Closed(1, 1e7), "expansions",
+      "expansions between stop-flag checks (interleaved: the slice length)");
+    f.choice("mode", mode, {{"parallel", SearchMode::kParallel}, {"interleaved", SearchMode::kInterleaved}},
+             "parallel: LRS and HRS race in two threads (the paper); interleaved: one thread, deterministic");
+    f("wall_cap", wall_cap_s, Range::OpenClosed(0, 600), "s", "safety net: a search running this long stops");
+    f("hrs_expansion_weight", hrs_expansion_weight, Range::OpenClosed(0, 1000), "",
+      "interleaved mode: virtual time of one HRS expansion per LRS expansion");
+    f("persistent_workers", persistent_workers, "parallel mode: keep the two worker threads between calls");
+  }
+  /// Reads the keys of `fields` (all optional; absent keys keep their defaults), then validate().
   Status load(const ConfigNode& node);
   /// Checks every bound; the message names the field.
   Status validate() const;

@@ -36,6 +36,7 @@
 #include <string>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/point_index.hpp"
@@ -79,11 +80,27 @@ struct VerifierOptions {
   /// position trajectory fixes, are always checked.
   bool check_yaw_rate = false;
 
-  /// Reads the keys safety_margin [m], max_step [m], continuity_tol, check_limits, limit_rel_tol,
-  /// min_samples_per_piece, clearance_skipping, clearance_lookahead [m], stop_at_first_violation,
-  /// max_samples, yaw_v_min [m/s], check_yaw_rate
-  /// (all optional) from `node`. Does not call finish().
+  /// The one list of keys, bounds and units (tn/core/fields.hpp): load, validate and docs.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("safety_margin", safety_margin_m, Range::Closed(0, 1), "m", "grows the body before the point test");
+    f("max_step", max_step_m, Range::OpenClosed(0, 1), "m", "longest travel between two collision samples");
+    f("continuity_tol", continuity_tol, Range::Closed(0, 1), "", "tolerance on p, v, a, j jumps at piece joints");
+    f("check_limits", check_limits, "check the kinematic and actuator limits");
+    f("limit_rel_tol", limit_rel_tol, Range::Closed(0, 1), "", "relative slack on every limit");
+    f("min_samples_per_piece", min_samples_per_piece, Range::Closed(2, 100000), "", "fewest samples per piece");
+    f("clearance_skipping", clearance_skipping, "skip collision queries where the clearance proves the body free");
+    f("clearance_lookahead", clearance_lookahead_m, Range::OpenClosed(0, 5), "m",
+      "how far beyond the bounding sphere the clearance query looks");
+    f("stop_at_first_violation", stop_at_first_violation, "stop at the first violation found");
+    f("max_samples", max_samples, Range::Closed(1000, 1e9), "", "refuse trajectories needing more samples");
+    f("yaw_v_min", yaw_v_min_mps, Range::OpenClosed(0, 10), "m/s", "heading held below this horizontal speed");
+    f("check_yaw_rate", check_yaw_rate, "include the tangent heading's yaw rate in the body-rate limit");
+  }
+  /// Reads the keys of `fields` present in `node` (all optional). Does not call finish().
   Status load(const ConfigNode& node);
+  /// Checks every bound of `fields`.
+  Status validate() const;
 };
 
 struct Violation {
