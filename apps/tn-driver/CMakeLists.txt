@@ -4,9 +4,5 @@ if(NOT TARGET tn::sim OR NOT TARGET tn::transport OR NOT TARGET tn::map OR NOT T
   return()  # a library left out with TN_EXCLUDE
 endif()
 tn_add_executable(tn-driver SOURCES main.cpp ${PROJECT_SOURCE_DIR}/apps/tn/args.cpp
-                  DEPS tn::sim tn::transport tn::map tn::record)
+                  DEPS tn::node tn::sim tn::transport tn::map tn::record)
 target_include_directories(tn-driver PRIVATE ${PROJECT_SOURCE_DIR}/apps/tn)
-if(TARGET PkgConfig::SYSTEMD)  # sd_notify READY / WATCHDOG / STOPPING
-  target_link_libraries(tn-driver PRIVATE PkgConfig::SYSTEMD)
-  target_compile_definitions(tn-driver PRIVATE TN_HAVE_SYSTEMD=1)
-endif()

@@ -34,7 +34,6 @@
 #include <thread>
 
 #include "args.hpp"
-#include "daemon_hooks.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/log.hpp"
@@ -42,6 +41,7 @@
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/mesh.hpp"
+#include "tn/node/daemon.hpp"
 #include "tn/record/reader.hpp"
 #include "tn/sim/driver_core.hpp"
 #include "tn/transport/participant.hpp"
@@ -58,10 +58,7 @@ namespace tt = tn::transport;
 using SteadyTime = std::chrono::steady_clock::time_point;
 constexpr const char* kNode = "tn-driver";
 
-int fail(int code, const tn::Status& s) {
-  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-driver: ", s.message()));  // <3> under journald
-  return code;
-}
+int fail(int code, const tn::Status& s) { return tn::node::fail("tn-driver", code, s); }
 
 void usage(FILE* out) {
   std::fprintf(out,
@@ -78,11 +75,7 @@ void usage(FILE* out) {
                "Recording: `tn record FILE.mcap` (every topic on the bus) or `tn fly --record FILE.mcap`.\n");
 }
 
-std::string resolve_path(const std::string& p) {
-  if (p.empty() || std::filesystem::exists(p)) return p;
-  const std::string found = tn::find_repo_file(p);
-  return found.empty() ? p : found;
-}
+using tn::node::resolve_path;
 
 /// The last command received on tn/control (written on a DDS thread).
 struct CommandSlot {
@@ -293,7 +286,7 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
   for (const auto& [t, n] : in_file) listing += tn::str(listing.empty() ? "" : ", ", t, " ", n);
   tn::log::info("backend replay: '", file, "': ", total, " samples (", listing, "), rate_factor ", opt.rate_factor,
                 ", first sample after ", opt.replay_start_delay_s, " s");
-  tn::daemon::notify("READY=1");
+  tn::node::notify("READY=1");
   tn_msgs::Heartbeat hb;
   std::uint64_t hb_seq = 0, published = 0, errors = 0;
   std::map<std::string_view, std::uint64_t> sent;
@@ -301,7 +294,7 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
   auto heartbeat = [&](tn_msgs::NodeState state) {
     tt::fill_heartbeat(now_stamp, kNode, state, hb_seq++, tn::str("replay ", published, "/", total), hb);
     (void)hb_pub->publish(hb);
-    tn::daemon::notify("WATCHDOG=1");
+    tn::node::notify("WATCHDOG=1");
   };
   const auto dur = [](double s) {
     return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s));
@@ -320,7 +313,7 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
   tn_msgs::SimClock clock_msg;
   tn::record::MessageView m;
   tn::Status bad;
-  tn::daemon::install_stall_hook();
+  tn::node::install_stall_hook();
   while (!(*stop)->requested()) {
     auto more = (*reader)->next(m);
     if (!more) {
@@ -341,7 +334,7 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
       t0 = *stamp;
     }
     now_stamp = std::max(now_stamp, *stamp);  // pacing never goes back
-    tn::daemon::maybe_stall(kNode);
+    tn::node::maybe_stall(kNode);
     std::this_thread::sleep_until(wall_start +
                                   dur(tn::ns_to_s(std::max<tn::TimeNs>(0, now_stamp - t0)) / opt.rate_factor));
     tn::Status s;
@@ -365,7 +358,7 @@ int run_replay(const tn::sim::DriverOptions& opt, const tn::cli::Args& args) {
       next_hb = std::max(next_hb + dur(opt.heartbeat_period_s), std::chrono::steady_clock::now());
     }
   }
-  tn::daemon::notify("STOPPING=1");
+  tn::node::notify("STOPPING=1");
   heartbeat(tn_msgs::NODE_STATE_STOPPING);
   (void)hb_pub->wait_for_acknowledgments(0.5);
   for (auto& [t, p] : raw) (void)p.wait_for_acknowledgments(0.5);
@@ -530,21 +523,21 @@ int main(int argc, char** argv) {
                   static_cast<unsigned long long>(core->stats().commands));
     tt::fill_heartbeat(core->now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
-    tn::daemon::notify("WATCHDOG=1");
+    tn::node::notify("WATCHDOG=1");
   };
   const auto hb_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(opt.heartbeat_period_s));
   SteadyTime next_hb = std::chrono::steady_clock::now();
 
-  tn::daemon::notify("READY=1");
+  tn::node::notify("READY=1");
 
   // --- paused until the first command
   if (opt.wait_for_first_command) {
     tn::log::info("sim clock paused at t = ", tn::ns_to_s(core->now()), " s until the first command on ",
                   tt::topics::kControl);
-    tn::daemon::install_stall_hook();
+    tn::node::install_stall_hook();
     while (!(*stop)->requested() && !take_command()) {
-      tn::daemon::maybe_stall(kNode);
+      tn::node::maybe_stall(kNode);
       pubs.publish_truth(core->now(), core->simulator().state(), true);
       pubs.publish_clock(core->now(), 0.0);
       if (std::chrono::steady_clock::now() >= next_hb) {
@@ -569,9 +562,9 @@ int main(int argc, char** argv) {
     return wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                        std::chrono::duration<double>(tn::ns_to_s(t - sim0) / rate));
   };
-  tn::daemon::install_stall_hook();
+  tn::node::install_stall_hook();
   while (!(*stop)->requested()) {
-    if (tn::daemon::maybe_stall(kNode)) {  // debug hook (SIGUSR2): the sim then slows down, as when behind
+    if (tn::node::maybe_stall(kNode)) {  // debug hook (SIGUSR2): the sim then slows down, as when behind
       wall0 = std::chrono::steady_clock::now();
       sim0 = core->now();
     }
@@ -601,7 +594,7 @@ int main(int argc, char** argv) {
     }
     std::this_thread::sleep_until(std::min(wall_of(core->now() + h), wall_now + std::chrono::milliseconds(20)));
   }
-  tn::daemon::notify("STOPPING=1");
+  tn::node::notify("STOPPING=1");
   heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
   // --- summary

@@ -15,12 +15,12 @@
 #include <string>
 
 #include "args.hpp"
-#include "daemon_hooks.hpp"
-#include "mapper_core.hpp"
 #include "tn/core/log.hpp"
 #include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
+#include "tn/mapper/mapper_core.hpp"
+#include "tn/node/daemon.hpp"
 #include "tn/transport/map_msgs.hpp"
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
@@ -31,10 +31,7 @@ namespace tt = tn::transport;
 
 namespace {
 
-int fail(int code, const tn::Status& s) {
-  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-mapper: ", s.message()));  // <3> under journald
-  return code;
-}
+int fail(int code, const tn::Status& s) { return tn::node::fail("tn-mapper", code, s); }
 
 struct NodeConfig {
   tn::mapper::MapperOptions mapper;
@@ -154,9 +151,9 @@ int main(int argc, char** argv) {
        {sub_clock.status(), sub_odom.status(), sub_imu.status(), sub_pts.status(), pub_map.status(), pub_hb.status()})
     if (!s.ok()) return fail(1, s);
 
-  tn::daemon::install_stall_hook();
-  tn::daemon::Watchdog watchdog;
-  tn::daemon::notify("READY=1");
+  tn::node::install_stall_hook();
+  tn::node::Watchdog watchdog;
+  tn::node::notify("READY=1");
   tn::log::info("tn-mapper: window ", cfg->mapper.occupancy.window_size_m.transpose(),
                 " m, h = ", cfg->mapper.occupancy.resolution_m, " m, r = ", cfg->mapper.occupancy.lrm_resolution_m,
                 " m, clock ", cfg->clock, ", publishing ", tt::topics::kMap, " at ", cfg->mapper.publish_rate_hz,
@@ -175,7 +172,7 @@ int main(int argc, char** argv) {
   const tn::TimeNs hb_period = tn::s_to_ns(cfg->mapper.heartbeat_period_s);
 
   while (!(*stop)->wait_for(0.002)) {
-    tn::daemon::maybe_stall("tn-mapper");
+    tn::node::maybe_stall("tn-mapper");
     watchdog.feed();
     {
       std::lock_guard<std::mutex> lock(mu);
@@ -238,7 +235,7 @@ int main(int argc, char** argv) {
       (void)pub_hb->publish(hb);
     }
   }
-  tn::daemon::notify("STOPPING=1");
+  tn::node::notify("STOPPING=1");
   tt::fill_node_heartbeat(clock.now(), "tn-mapper", tn_msgs::NODE_STATE_STOPPING, ++hb_seq, "shutdown", hb);
   (void)pub_hb->publish(hb);
   (void)pub_hb->wait_for_acknowledgments(0.5);

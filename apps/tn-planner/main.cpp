@@ -48,12 +48,12 @@
 #include <thread>
 
 #include "args.hpp"
-#include "daemon_hooks.hpp"
 #include "tn/core/file_watch.hpp"
 #include "tn/core/log.hpp"
 #include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
+#include "tn/node/daemon.hpp"
 #include "tn/planner/mission_check.hpp"
 #include "tn/planner/planner_node.hpp"
 #include "tn/planner/receding.hpp"
@@ -68,10 +68,7 @@ namespace tt = tn::transport;
 
 namespace {
 
-int fail(int code, const tn::Status& s) {
-  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-planner: ", s.message()));  // <3> under journald
-  return code;
-}
+int fail(int code, const tn::Status& s) { return tn::node::fail("tn-planner", code, s); }
 
 struct NodeConfig {
   std::string planner_config = "config/planner.yaml";
@@ -245,7 +242,7 @@ int main(int argc, char** argv) {
 
   auto stop = tt::ShutdownFlag::install();
   if (!stop) return fail(1, stop.status());
-  tn::daemon::install_stall_hook();
+  tn::node::install_stall_hook();
   tn::log::info(
       "tn-planner: debug stall hook: SIGUSR2 blocks the main loop, which feeds the watchdog, for "
       "$TN_DEBUG_STALL_S s (default 3)");
@@ -379,7 +376,7 @@ int main(int argc, char** argv) {
                     " s added to every planning step");
     tn::log::info("tn-planner: a planning step's deadline is ", tn::ns_to_s(step_deadline_ns),
                   " s (planner timeout + plan_deadline_margin); the main thread feeds the watchdog");
-    tn::daemon::notify("READY=1");
+    tn::node::notify("READY=1");
     while (!(*stop)->wait_for(period)) {
       {
         std::lock_guard<std::mutex> lock(progress.mu);
@@ -487,7 +484,7 @@ int main(int argc, char** argv) {
         (void)pub_hb->publish(hb);
       }
     }
-    tn::daemon::notify("STOPPING=1");
+    tn::node::notify("STOPPING=1");
     tt::fill_node_heartbeat(clock.now(), "tn-planner", tn_msgs::NODE_STATE_STOPPING, ++hb_seq, "shutdown", hb);
     (void)pub_hb->publish(hb);
     (void)pub_hb->wait_for_acknowledgments(0.5);
@@ -497,14 +494,14 @@ int main(int argc, char** argv) {
   // The main loop: feeds the watchdog while the planning thread is healthy (see the top comment).
   // While a step runs longer than the heartbeat period, the main loop sends the heartbeats (the
   // tracker takes a silent planner for a dead one): RUNNING within the deadline, DEGRADED past it.
-  tn::daemon::Watchdog watchdog;
+  tn::node::Watchdog watchdog;
   constexpr std::int64_t kLoopStallNs = 1'000'000'000;  // the planning loop outside a step
   const std::int64_t hb_period_ns = tn::s_to_ns(cfg->heartbeat_period_s);
   std::int64_t last_main_hb = 0;
   tn_msgs::Heartbeat main_hb;
   bool starving = false;
   while (!(*stop)->wait_for(0.05)) {
-    tn::daemon::maybe_stall("tn-planner");
+    tn::node::maybe_stall("tn-planner");
     bool healthy = true;
     std::string why, hb_detail;
     {
@@ -550,7 +547,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 100 && !worker_done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   if (!worker_done) {
     tn::log::warn("tn-planner: a planning step is still running at shutdown: exiting without it");
-    tn::daemon::notify("STOPPING=1");
+    tn::node::notify("STOPPING=1");
     std::fflush(nullptr);
     std::_Exit(exit_code.load());
   }

@@ -3,9 +3,5 @@ if(NOT TARGET tn::control OR NOT TARGET tn::transport)
   return()  # a library left out with TN_EXCLUDE
 endif()
 tn_add_executable(tn-tracker SOURCES main.cpp ${PROJECT_SOURCE_DIR}/apps/tn/args.cpp
-                  DEPS tn::control tn::transport)
+                  DEPS tn::node tn::control tn::transport)
 target_include_directories(tn-tracker PRIVATE ${PROJECT_SOURCE_DIR}/apps/tn)
-if(TARGET PkgConfig::SYSTEMD)  # sd_notify READY / WATCHDOG / STOPPING
-  target_link_libraries(tn-tracker PRIVATE PkgConfig::SYSTEMD)
-  target_compile_definitions(tn-tracker PRIVATE TN_HAVE_SYSTEMD=1)
-endif()

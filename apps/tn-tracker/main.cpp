@@ -38,7 +38,6 @@
 #include <vector>
 
 #include "args.hpp"
-#include "daemon_hooks.hpp"
 #include "tn/control/tracker_core.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
@@ -46,6 +45,7 @@
 #include "tn/core/log_journal.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
+#include "tn/node/daemon.hpp"
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
 #include "tn/transport/sensor_msgs.hpp"
@@ -60,10 +60,7 @@ namespace tt = tn::transport;
 namespace tc = tn::control;
 constexpr const char* kNode = "tn-tracker";
 
-int fail(int code, const tn::Status& s) {
-  tn::log::write_plain(tn::log::Level::kError, tn::str("tn-tracker: ", s.message()));  // <3> under journald
-  return code;
-}
+int fail(int code, const tn::Status& s) { return tn::node::fail("tn-tracker", code, s); }
 
 void usage(FILE* out) {
   std::fprintf(out,
@@ -75,11 +72,7 @@ void usage(FILE* out) {
                "  --check-config        read and check the config and vehicle files, then exit (0: valid)\n");
 }
 
-std::string resolve_path(const std::string& p) {
-  if (p.empty() || std::filesystem::exists(p)) return p;
-  const std::string found = tn::find_repo_file(p);
-  return found.empty() ? p : found;
-}
+using tn::node::resolve_path;
 
 /// Everything the DDS callbacks hand to the control loop (fixed-size slots; the trajectory slot
 /// is the only one that allocates, on its DDS thread).
@@ -264,7 +257,7 @@ int main(int argc, char** argv) {
   if (opt.realtime.enabled)
     tn::log::info("realtime: SCHED_FIFO ", rt.fifo ? "on" : "refused", ", priority ", opt.realtime.priority);
 
-  tn::daemon::notify("READY=1");
+  tn::node::notify("READY=1");
 
   // --- control loop
   tn_msgs::ControlCommand cmd_msg;
@@ -303,13 +296,13 @@ int main(int argc, char** argv) {
       std::snprintf(detail + n, sizeof(detail) - static_cast<std::size_t>(n), " guard: %s", core->guard_reason());
     tt::fill_heartbeat(clock.now(), kNode, state, hb_seq++, detail, hb);
     (void)hb_pub->publish(hb);
-    tn::daemon::notify("WATCHDOG=1");
+    tn::node::notify("WATCHDOG=1");
   };
 
-  tn::daemon::install_stall_hook();
+  tn::node::install_stall_hook();
   const auto started = std::chrono::steady_clock::now();
   while (!(*stop)->requested()) {
-    tn::daemon::maybe_stall("tn-tracker");
+    tn::node::maybe_stall("tn-tracker");
     std::optional<tc::PlannedTrajectory> traj;
     std::uint64_t planner_hb = 0;
     tc::OdometryInput odom;
@@ -427,7 +420,7 @@ int main(int argc, char** argv) {
       next_hb = std::max(next_hb + hb_period, wall);
     }
   }
-  tn::daemon::notify("STOPPING=1");
+  tn::node::notify("STOPPING=1");
   send_heartbeat(tn_msgs::NODE_STATE_STOPPING);
 
   const auto& st = core->stats();

@@ -1,4 +1,4 @@
-#include "mapper_core.hpp"
+#include "tn/mapper/mapper_core.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "mapper_core.hpp"
+#include "tn/mapper/mapper_core.hpp"
 
 namespace {
 
