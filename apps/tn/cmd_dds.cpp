@@ -39,14 +39,8 @@ using tn::cli::kExitFailed;
 using tn::cli::kExitOk;
 namespace tt = tn::transport;
 
-int bad_input(const tn::Status& s) {
-  std::fprintf(stderr, "tn dds: %s\n", s.message().c_str());
-  return kExitBadInput;
-}
-int failed(const tn::Status& s) {
-  std::fprintf(stderr, "tn dds: %s\n", s.message().c_str());
-  return kExitFailed;
-}
+int bad_input(const tn::Status& s) { return tn::cli::report("dds", kExitBadInput, s); }
+int failed(const tn::Status& s) { return tn::cli::report("dds", kExitFailed, s); }
 
 constexpr const char* kPingTopic = "tn/dds/ping";
 constexpr const char* kPongTopic = "tn/dds/pong";
@@ -402,10 +396,7 @@ int ping(const tn::cli::Args& args) {
 }
 
 int run_dds(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    usage(argc < 2 ? stderr : stdout);
-    return argc < 2 ? kExitBadInput : kExitOk;
-  }
+  if (int code = 0; tn::cli::subcommand_help(argc, argv, usage, code)) return code;
   const std::string sub = argv[1];
   std::set<std::string> flags = {"profile", "domain"};
   if (sub == "send-trajectory") {

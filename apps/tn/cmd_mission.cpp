@@ -30,14 +30,8 @@ using tn::cli::kExitFailed;
 using tn::cli::kExitOk;
 namespace tt = tn::transport;
 
-int bad_input(const tn::Status& s) {
-  std::fprintf(stderr, "tn mission: %s\n", s.message().c_str());
-  return kExitBadInput;
-}
-int failed(const tn::Status& s) {
-  std::fprintf(stderr, "tn mission: %s\n", s.message().c_str());
-  return kExitFailed;
-}
+int bad_input(const tn::Status& s) { return tn::cli::report("mission", kExitBadInput, s); }
+int failed(const tn::Status& s) { return tn::cli::report("mission", kExitFailed, s); }
 
 void usage(FILE* out) {
   std::fprintf(out,
@@ -120,10 +114,7 @@ int send(const tn::cli::Args& args, const tn::planner::Mission& mission) {
 }
 
 int run_mission(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    usage(argc < 2 ? stderr : stdout);
-    return argc < 2 ? kExitBadInput : kExitOk;
-  }
+  if (int code = 0; tn::cli::subcommand_help(argc, argv, usage, code)) return code;
   const std::string sub = argv[1];
   std::set<std::string> flags, bools = {"help"};
   if (sub == "send") {

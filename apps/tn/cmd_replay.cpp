@@ -51,10 +51,7 @@ constexpr const char* kHelp =
     "Last stdout line: REPLAY {\"file\": ..., \"published\": N, \"topics\": {...}, \"errors\": E}.\n"
     "exit: 0 ok, 1 a publish failed or the file is corrupt after the start, 2 bad input\n";
 
-int bad_input(const tn::Status& s) {
-  std::fprintf(stderr, "tn replay: %s\n", s.message().c_str());
-  return kExitBadInput;
-}
+int bad_input(const tn::Status& s) { return tn::cli::report("replay", kExitBadInput, s); }
 
 std::string meta(const rec::Channel& c, const std::string& key) {
   auto it = c.metadata.find(key);

@@ -29,14 +29,8 @@ using tn::cli::kExitOk;
 namespace tt = tn::transport;
 namespace spy = tn::transport::spy;
 
-int bad_input(const tn::Status& s) {
-  std::fprintf(stderr, "tn spy: %s\n", s.message().c_str());
-  return kExitBadInput;
-}
-int failed(const tn::Status& s) {
-  std::fprintf(stderr, "tn spy: %s\n", s.message().c_str());
-  return kExitFailed;
-}
+int bad_input(const tn::Status& s) { return tn::cli::report("spy", kExitBadInput, s); }
+int failed(const tn::Status& s) { return tn::cli::report("spy", kExitFailed, s); }
 
 void usage(FILE* out) {
   std::fprintf(
@@ -238,10 +232,7 @@ int run_hz(const tn::cli::Args& args, const std::string& topic) {
 }
 
 int run_spy(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    usage(argc < 2 ? stderr : stdout);
-    return argc < 2 ? kExitBadInput : kExitOk;
-  }
+  if (int code = 0; tn::cli::subcommand_help(argc, argv, usage, code)) return code;
   const std::string sub = argv[1];
   std::set<std::string> flags = {"profile", "domain"};
   if (sub == "list") {
