@@ -34,6 +34,7 @@
 #include "command.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
+#include "tn/core/json_write.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/world.hpp"
@@ -61,7 +62,7 @@ constexpr const char* kHelp =
     "\n"
     "Flies one SITL mission with the four daemons as separate processes over Fast DDS: tn-driver\n"
     "(sim backend on the exact mesh), tn-mapper, tn-planner, tn-tracker. Stops when the planner reports\n"
-    "the goal reached, on --timeout (sim seconds), when a daemon exits, or on SIGINT/SIGTERM; then\n"
+    "the goal reached, on --timeout-s (sim seconds), when a daemon exits, or on SIGINT/SIGTERM; then\n"
     "stops every daemon with SIGTERM (SIGKILL after 5 s). Writes to --out:\n"
     "  <daemon>.log   stdout + stderr of each daemon\n"
     "  truth.csv      t, ground truth p and v, reference p (the tracker's active plan at t)\n"
@@ -78,7 +79,7 @@ constexpr const char* kHelp =
     "  --start x,y,z           start position [m] (default: the world YAML's start, else the driver's)\n"
     "  --out DIR               output directory (default /tmp/tn-fly)\n"
     "  --rate-factor F         sim seconds per wall second (default: config/driver.yaml)\n"
-    "  --timeout S             give up after S sim seconds of flight (default 120)\n"
+    "  --timeout-s S           give up after S sim seconds of flight (default 120; --timeout: deprecated)\n"
     "  --gap-band M            half-width of the gap zone around a wall plane [m] (default 0.5)\n"
     "  --driver-config F, --mapper-config F, --tracker-config F, --planner-node-config F,\n"
     "  --planner-config F      daemon configs (defaults: config/*.yaml of the repository)\n"
@@ -256,21 +257,6 @@ struct FaultEvent {
   int retries = 0;  // restarted instances that stayed silent (no heartbeat in 5 s wall): killed, started again
 };
 
-std::string json_escape(const std::string& in) {
-  std::string o;
-  for (char c : in) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      o += ' ';
-    } else {
-      o += c;
-    }
-  }
-  return o;
-}
-
 struct Plan {
   std::uint64_t id = 0;
   tn::TimeNs recv_ns = 0, start_ns = 0;
@@ -446,11 +432,12 @@ Fluency fluency(const Record& rec, const std::string& world, const std::optional
 }
 
 int run_fly(int argc, char** argv) {
-  auto args = tn::cli::Args::parse(
-      argc, argv,
-      {"world", "world-info", "mission", "start", "out", "rate-factor", "timeout", "gap-band", "driver-config",
-       "mapper-config", "tracker-config", "planner-node-config", "planner-config", "bin", "domain", "fault", "load", "record"},
-      {"help", "quiet"});
+  auto args =
+      tn::cli::Args::parse(argc, argv,
+                           {"world", "world-info", "mission", "start", "out", "rate-factor", "timeout-s", "gap-band",
+                            "driver-config", "mapper-config", "tracker-config", "planner-node-config", "planner-config",
+                            "bin", "domain", "fault", "load", "record"},
+                           {"help", "quiet"}, {{"timeout", "timeout-s"}});  // --timeout: scripts/fly_batch.py
   if (!args) return bad(args.status().message());
   if (args->has("help")) {
     std::fputs(kHelp, stdout);
@@ -463,11 +450,11 @@ int run_fly(int argc, char** argv) {
   if (!mission) return bad(mission.status().message());
   if (!fs::exists(*world)) return bad("--world '" + *world + "' does not exist");
   if (!fs::exists(*mission)) return bad("--mission '" + *mission + "' does not exist");
-  auto timeout = args->number("timeout", 120.0);
+  auto timeout = args->number("timeout-s", 120.0);
   if (!timeout) return bad(timeout.status().message());
   auto band = args->number("gap-band", 0.5);
   if (!band) return bad(band.status().message());
-  if (!(*timeout > 0) || !(*band > 0)) return bad("--timeout and --gap-band must be > 0");
+  if (!(*timeout > 0) || !(*band > 0)) return bad("--timeout-s and --gap-band must be > 0");
   auto load_n = args->integer("load", 0);
   if (!load_n) return bad(load_n.status().message());
   if (*load_n < 0 || *load_n > 64) return bad("--load must be in [0, 64]");
@@ -1121,8 +1108,8 @@ int run_fly(int argc, char** argv) {
      << ", \"time_ratio\": " << num(reached ? flight_s / flu.offline_duration_s : std::nan(""), 3)
      << ", \"length_ratio\": " << num(reached ? flu.flown_length_m / flu.offline_length_m : std::nan(""), 3)
      << ", \"progress_reversals\": " << flu.progress_reversals << ", \"recoveries\": " << flu.recoveries
-     << ", \"attempt_success_rate\": " << num(flu.attempt_success_rate, 3) << ", \"offline_plan\": \""
-     << json_escape(flu.offline_note) << "\""
+     << ", \"attempt_success_rate\": " << num(flu.attempt_success_rate, 3)
+     << ", \"offline_plan\": " << tn::json::quote(flu.offline_note)
      << ", \"stage_median_ms\": {\"lqmt\": " << num(median(lq), 3) << ", \"search\": " << num(median(se), 3)
      << ", \"corridor\": " << num(median(co), 3) << ", \"se3\": " << num(median(s3), 3)
      << ", \"r3\": " << num(median(r3), 3) << ", \"verify\": " << num(median(ve), 3)
@@ -1133,10 +1120,10 @@ int run_fly(int argc, char** argv) {
      << ", \"first_wall_points\": " << rec.first_wall_points
      << ", \"start_wall_distance_m\": " << num(first_wall_dist, 3)
      << ", \"sim_time_s\": " << num(tn::ns_to_s(rec.now), 2) << ", \"wall_time_s\": " << num(wall_s(), 1)
-     << ", \"stop\": \"" << json_escape(why_stop) << "\", \"load\": " << *load_n << ", \"exit_codes\": {";
+     << ", \"stop\": " << tn::json::quote(why_stop) << ", \"load\": " << *load_n << ", \"exit_codes\": {";
   bool first = true;
   for (const auto& [n, c] : codes) {
-    js << (first ? "" : ", ") << '"' << n << "\": " << c;
+    js << (first ? "" : ", ") << tn::json::quote(n) << ": " << c;
     first = false;
   }
   js << "}";
@@ -1149,7 +1136,7 @@ int run_fly(int argc, char** argv) {
      << ", \"plan_samples_outside_map\": " << rec.plan_samples_outside << ", \"pids\": {";
   first = true;
   for (const auto& d : daemons) {
-    js << (first ? "" : ", ") << '"' << d->name() << "\": [";
+    js << (first ? "" : ", ") << tn::json::quote(d->name()) << ": [";
     for (std::size_t i = 0; i < d->pids().size(); ++i) js << (i ? ", " : "") << d->pids()[i];
     js << "]";
     first = false;
@@ -1157,39 +1144,39 @@ int run_fly(int argc, char** argv) {
   js << "}, \"restarts\": {";
   first = true;
   for (const auto& d : daemons) {
-    js << (first ? "" : ", ") << '"' << d->name() << "\": " << (d->pids().empty() ? 0 : d->pids().size() - 1);
+    js << (first ? "" : ", ") << tn::json::quote(d->name()) << ": " << (d->pids().empty() ? 0 : d->pids().size() - 1);
     first = false;
   }
   js << "}, \"heartbeat_detail\": {";
   first = true;
   for (const auto& [n, det] : rec.hb_detail) {
-    js << (first ? "" : ", ") << '"' << json_escape(n) << "\": \"" << json_escape(det) << '"';
+    js << (first ? "" : ", ") << tn::json::quote(n) << ": " << tn::json::quote(det);
     first = false;
   }
   js << "}, \"shm_files\": [";
   first = true;
   for (const auto& f : shm_files) {
-    js << (first ? "" : ", ") << '"' << json_escape(f) << '"';
+    js << (first ? "" : ", ") << tn::json::quote(f);
     first = false;
   }
   js << "], \"shm_files_killed\": [";
   first = true;
   for (const auto& f : shm_files_killed) {
-    js << (first ? "" : ", ") << '"' << json_escape(f) << '"';
+    js << (first ? "" : ", ") << tn::json::quote(f);
     first = false;
   }
   js << "], \"faults\": [";
   for (std::size_t i = 0; i < events.size(); ++i) {
     const FaultEvent& e = events[i];
-    js << (i ? ", " : "") << "{\"action\": \"" << e.action << "\", \"daemon\": \"" << e.daemon
-       << "\", \"index\": " << e.index << ", \"t_s\": " << num(e.t_s, 3) << ", \"speed_mps\": " << num(e.speed_mps, 3)
-       << ", \"exit_code\": " << e.exit_code
+    js << (i ? ", " : "") << "{\"action\": " << tn::json::quote(e.action)
+       << ", \"daemon\": " << tn::json::quote(e.daemon) << ", \"index\": " << e.index << ", \"t_s\": " << num(e.t_s, 3)
+       << ", \"speed_mps\": " << num(e.speed_mps, 3) << ", \"exit_code\": " << e.exit_code
        << ", \"restarted_s\": " << num(e.restarted_s >= 0 ? e.restarted_s : NAN, 3)
        << ", \"back_s\": " << num(e.back_s >= 0 ? e.back_s : NAN, 3) << ", \"retries\": " << e.retries
        << ", \"plans_while_down\": " << e.plans_while_down << ", \"tracker_modes\": [";
     bool f1 = true;
     for (const auto& m : e.tracker_modes) {
-      js << (f1 ? "" : ", ") << '"' << json_escape(m) << '"';
+      js << (f1 ? "" : ", ") << tn::json::quote(m);
       f1 = false;
     }
     js << "]}";

@@ -59,8 +59,6 @@ int severity(Violation::Kind k) {  // smaller is worse
   return 9;
 }
 
-std::string vec(const Eigen::Vector3d& v) { return str("(", v.x(), ", ", v.y(), ", ", v.z(), ")"); }
-
 struct Checker {
   const VerifierOptions& opts;
   VerifyReport& rep;
@@ -115,21 +113,9 @@ const char* to_string(Violation::Kind kind) {
   return "?";
 }
 
-Status VerifierOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("safety_margin", safety_margin_m, Range::Closed(0, 1), "m"));
-  TN_RETURN_IF_ERROR(node.get("max_step", max_step_m, Range::OpenClosed(0, 1), "m"));
-  TN_RETURN_IF_ERROR(node.get("continuity_tol", continuity_tol, Range::Closed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("check_limits", check_limits));
-  TN_RETURN_IF_ERROR(node.get("limit_rel_tol", limit_rel_tol, Range::Closed(0, 1), ""));
-  TN_RETURN_IF_ERROR(node.get("min_samples_per_piece", min_samples_per_piece, Range::Closed(2, 100000)));
-  TN_RETURN_IF_ERROR(node.get("clearance_skipping", clearance_skipping));
-  TN_RETURN_IF_ERROR(node.get("clearance_lookahead", clearance_lookahead_m, Range::OpenClosed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("stop_at_first_violation", stop_at_first_violation));
-  TN_RETURN_IF_ERROR(node.get("max_samples", max_samples, Range::Closed(1000, 1e9)));
-  TN_RETURN_IF_ERROR(node.get("yaw_v_min", yaw_v_min_mps, Range::OpenClosed(0, 10), "m/s"));
-  TN_RETURN_IF_ERROR(node.get("check_yaw_rate", check_yaw_rate));
-  return Status::Ok();
-}
+Status VerifierOptions::load(const ConfigNode& node) { return fields::load(*this, node); }
+
+Status VerifierOptions::validate() const { return fields::check(*this, "VerifierOptions"); }
 
 std::string VerifyReport::summary() const {
   std::string s;
@@ -141,8 +127,8 @@ std::string VerifyReport::summary() const {
     return s;
   }
   if (!worst) return "failed (no violation recorded)";
-  s = str(to_string(worst->kind), " at t = ", worst->t, " s (piece ", worst->piece, "), p = ", vec(worst->where), ": ",
-          worst->message);
+  s = str(to_string(worst->kind), " at t = ", worst->t, " s (piece ", worst->piece, "), p = ", vec_str(worst->where),
+          ": ", worst->message);
   std::string others;
   for (int k = 0; k < Violation::kNumKinds; ++k) {
     if (counts[k] == 0) continue;
@@ -343,8 +329,9 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       if (bounds_grid) {
         const double out = std::max((box_lo - st.p).cwiseMax(st.p - box_hi).maxCoeff(), 0.0);
         if (out > 0)
-          chk.add(Violation::kOutOfBounds, tglob, i, st.p, out,
-                  [&] { return str("centre ", out, " m outside the map box ", vec(box_lo), "..", vec(box_hi)); });
+          chk.add(Violation::kOutOfBounds, tglob, i, st.p, out, [&] {
+            return str("centre ", out, " m outside the map box ", vec_str(box_lo), "..", vec_str(box_hi));
+          });
       }
 
       // --- collision
@@ -369,7 +356,7 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       }
       if (!se3) {
         chk.add(Violation::kCollision, tglob, i, st.p, R - D, [&] {
-          return str("obstacle point ", vec(obstacles.points()[idx]), " is ", D,
+          return str("obstacle point ", vec_str(obstacles.points()[idx]), " is ", D,
                      " m from the centre, inside the sphere r + margin = ", R, " m (penetration ", R - D, " m)");
         });
         continue;
@@ -393,8 +380,8 @@ VerifyReport verify(const traj::Trajectory& trajectory, const map::PointIndex& o
       }
       if (depth >= 0) {
         chk.add(Violation::kCollision, tglob, i, st.p, depth, [&] {
-          return str("obstacle point ", vec(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(", R,
-                     ", ", R, ", ", Rh, ") m with thrust axis ", vec(zb), " (penetration ", depth, " m)");
+          return str("obstacle point ", vec_str(obstacles.points()[worst_idx]), " is inside the body ellipsoid diag(",
+                     R, ", ", R, ", ", Rh, ") m with thrust axis ", vec_str(zb), " (penetration ", depth, " m)");
         });
       }
     }
