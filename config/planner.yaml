@@ -72,3 +72,4 @@ optim_refine:
 
 # --- baselines
 max_leg: 3.0              # [m] longest straight leg of the baselines' corridor chains
+baselines: baselines.yaml # Han et al.'s settings (tn/planner/baselines.hpp), with the lines of their code

@@ -13,3 +13,4 @@ tn_add_gtest(test_receding SOURCES test_receding.cpp DEPS tn::planner tn::map LA
 target_include_directories(test_receding PRIVATE ${PROJECT_SOURCE_DIR}/libs/planner/src)
 tn_add_gtest(test_bench SOURCES test_bench.cpp DEPS tn::core LABELS integration TIMEOUT 600)
 add_dependencies(test_bench tn)
+tn_add_gtest(test_baselines SOURCES test_baselines.cpp DEPS tn::planner tn::map tn::sim LABELS planner TIMEOUT 900)

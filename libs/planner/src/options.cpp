@@ -65,6 +65,7 @@ Status PlannerOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(node.get("refine", refine));
   TN_RETURN_IF_ERROR(node.get("block_progress", block_progress));
   TN_RETURN_IF_ERROR(node.get("progress_tolerance", progress_tolerance_m, kProgressTol, "m"));
+  TN_RETURN_IF_ERROR(baselines.load_from(node));
   if (node.has("se3_attempts")) {
     auto seq = node.sequence("se3_attempts");
     if (!seq) return seq.status();
@@ -111,6 +112,7 @@ Status PlannerOptions::validate() const {
   TN_RETURN_IF_ERROR(optim_se3.validate().with_context("optim_se3"));
   TN_RETURN_IF_ERROR(optim_r3.validate().with_context("optim_r3"));
   TN_RETURN_IF_ERROR(optim_refine.validate().with_context("optim_refine"));
+  TN_RETURN_IF_ERROR(baselines.validate().with_context("baselines"));
   TN_RETURN_IF_ERROR(check("segment_pad", segment_pad_m, kPad, "m"));
   TN_RETURN_IF_ERROR(check("search_window_retries", search_window_retries, kWindowRetries));
   TN_RETURN_IF_ERROR(check("search_window_growth", search_window_growth, kWindowGrowth));

@@ -34,6 +34,7 @@
 #include "tn/corridor/corridor.hpp"
 #include "tn/corridor/polytope.hpp"
 #include "tn/map/dual_map.hpp"
+#include "tn/planner/baselines.hpp"
 #include "tn/optim/optimizer.hpp"
 #include "tn/search/mr_search.hpp"
 #include "tn/trajectory/lqmt.hpp"
@@ -102,6 +103,7 @@ struct PlannerOptions {
   /// The solver ladder of a chunk (1 to 8 rungs).
   std::vector<R3Attempt> r3_attempts = {{3.0, 1}, {3.0, 2}, {1.0, 1}};
   double max_leg_m = 3.0;  ///< Longest straight leg of the baselines' corridor chains [m], (0, 20].
+  BaselineOptions baselines;  ///< Han (and the other comparison methods): `baselines: FILE` (baselines.hpp).
   // --- refine
   bool refine = true;  ///< Run the joint refinement (off: the stitched trajectory is the result).
   // --- whole plan
