@@ -25,7 +25,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot_traj  # noqa: E402
 
 COLORS = {"mr": "tab:red", "han": "tab:green", "r3": "tab:blue"}
-LABELS = {"mr": "MR-search (proposed)", "han": "Han-style", "r3": "R3-only"}
+LABELS = {"mr": "MR-search (proposed)", "han": "Han et al.", "r3": "R3-only"}
 
 
 def maze_figure(bench, out):
@@ -43,9 +43,11 @@ def maze_figure(bench, out):
         for g in gaps:
             tc = np.array([r["planning_time_s"] for r in runs if r["method"] == m and r["walls"] == g], float)
             ok = np.array([r["ok"] for r in runs if r["method"] == m and r["walls"] == g], bool)
-            med.append(np.median(tc) if len(tc) else np.nan)
-            lo.append(np.percentile(tc, 10) if len(tc) else np.nan)
-            hi.append(np.percentile(tc, 90) if len(tc) else np.nan)
+            # The line and band are over verified plans only; a failure is an x, never a time.
+            good = tc[ok]
+            med.append(np.median(good) if len(good) else np.nan)
+            lo.append(np.percentile(good, 10) if len(good) else np.nan)
+            hi.append(np.percentile(good, 90) if len(good) else np.nan)
             x = np.full(len(tc), g + (mi - (len(methods) - 1) / 2) * width * 0.5)
             ax_t.scatter(x[ok], 1e3 * tc[ok], s=12, color=c, alpha=0.7, marker="o", linewidths=0)
             ax_t.scatter(x[~ok], 1e3 * tc[~ok], s=16, color=c, alpha=0.7, marker="x")
@@ -56,7 +58,7 @@ def maze_figure(bench, out):
     ax_t.axhline(1e3 * timeout, color="0.4", ls=":", lw=1)
     ax_t.set_yscale("log")
     ax_t.set_ylabel("computation time t_c [ms]")
-    ax_t.set_title("Maze: median t_c (band p10-p90; o verified, x failed; dotted: timeout)")
+    ax_t.set_title("Maze: median t_c of verified plans (band p10-p90; o verified, x failed; dotted: timeout)")
     ax_t.grid(alpha=0.3, which="both")
     ax_t.legend(loc="upper left")
     n_seeds = max(len([r for r in runs if r["method"] == methods[0] and r["walls"] == g]) for g in gaps)

@@ -52,10 +52,12 @@ constexpr const char* kUsage =
     "  office  the vendored Office map, start (8, 13, 1.3) -> goal (28.5, 14, 1.3); --repeat N plans\n"
     "  forest  a 162 m channel of pillars crossed by 5 gapped walls (stand-in for Zhangjiajie); N plans\n"
     "  maze    1..10 walls with one narrow tilted gap each, seeds 100..109, one plan per world\n"
-    "Per suite and method: t_c median and p90 (over every plan; a failed plan counts with its time, a\n"
-    "timed-out one with the timeout), trajectory length l and execution time t_e (medians over verified\n"
-    "plans), success (verified) count and SE(3) pieces. Writes DIR/summary.csv, DIR/summary.json,\n"
-    "DIR/runs.csv, DIR/maze.csv and, with scripts/bench_plot.py, DIR/maze.png and DIR/traj_<suite>.png.\n"
+    "Per suite and method (Table I): success (verified) count, t_c median and p90, trajectory length l\n"
+    "and execution time t_e, SE(3) pieces, all over verified plans only: a method without one shows\n"
+    "'fail', never a time. Speed-ups of MR over each other method are computed only over the queries\n"
+    "(world and repeat) both solved, with their count. Writes DIR/summary.csv, DIR/summary.json,\n"
+    "DIR/runs.csv, DIR/maze.csv, DIR/speedup.csv and, with scripts/bench_plot.py, DIR/maze.png and\n"
+    "DIR/traj_<suite>.png.\n"
     "Defaults: --suite all --repeat 3 --out bench_out --methods mr,han,r3 --timeout-s 60 (per plan).\n"
     "Exit 0: the bench ran (plan failures are results); 1: a world, map or output file failed; 2: bad input.\n";
 
@@ -225,34 +227,39 @@ double quantile(std::vector<double> v, double q) {
   return v[i] + (v[j] - v[i]) * (pos - static_cast<double>(i));
 }
 
+/// Every statistic but fail_tc_median is over verified plans only (NaN when there is none): a
+/// failure is counted as a failure, never as a planning time.
 struct Summary {
   std::string suite, method;
   int runs = 0, success = 0, timeouts = 0;
-  double tc_median = 0, tc_p90 = 0, tc_ok_median = 0;
+  double tc_median = 0, tc_p90 = 0;
+  double fail_tc_median = 0;  ///< Time spent on the failed plans (timeouts: the timeout) [s].
   double length = 0, duration = 0, se3_pieces = 0, map_build = 0;
 };
 
 Summary summarise(const std::vector<const Run*>& runs) {
   Summary s;
-  std::vector<double> tc, tc_ok, len, dur, se3, map;
+  std::vector<double> tc_fail, tc_ok, len, dur, se3, map;
   std::set<std::string> cases;
   for (const Run* r : runs) {
     s.suite = r->suite;
     s.method = r->method;
     ++s.runs;
-    tc.push_back(r->o.planning_time_s);
     if (r->o.timed_out) ++s.timeouts;
     if (cases.insert(r->case_name).second) map.push_back(r->map_build_s);
-    if (!r->o.ok) continue;
+    if (!r->o.ok) {
+      tc_fail.push_back(r->o.planning_time_s);
+      continue;
+    }
     ++s.success;
     tc_ok.push_back(r->o.planning_time_s);
     len.push_back(r->o.length_m);
     dur.push_back(r->o.duration_s);
     se3.push_back(r->o.se3_pieces);
   }
-  s.tc_median = quantile(tc, 0.5);
-  s.tc_p90 = quantile(tc, 0.9);
-  s.tc_ok_median = quantile(tc_ok, 0.5);
+  s.tc_median = quantile(tc_ok, 0.5);
+  s.tc_p90 = quantile(tc_ok, 0.9);
+  s.fail_tc_median = quantile(tc_fail, 0.5);
   s.length = quantile(len, 0.5);
   s.duration = quantile(dur, 0.5);
   s.se3_pieces = quantile(se3, 0.5);
@@ -304,7 +311,7 @@ std::string csv_str(const std::string& s) {
   return o + "\"";
 }
 
-const char* kStages[] = {"lqmt", "search", "corridor", "se3", "r3", "verify"};
+const char* kStages[] = {"lqmt", "search", "line_seed", "corridor", "shortcut", "se3", "r3", "refine", "verify"};
 
 bool write_file(const fs::path& p, const std::string& text) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
@@ -314,6 +321,48 @@ bool write_file(const fs::path& p, const std::string& text) {
 }
 
 std::string ms(double s) { return std::isfinite(s) ? tn::str(num(1e3 * s, 4)) : "-"; }
+
+/// MR-search's speed-up over another method on one suite (or one maze gap count), computed only
+/// over the queries (world and repeat) that both solved.
+struct Speedup {
+  std::string suite, method;
+  int gaps = 0;     ///< Maze: the number of gaps; 0: the whole suite.
+  int queries = 0;  ///< Queries MR-search and the method both ran.
+  int common = 0;   ///< ... of which both solved.
+  double mr_tc = std::nan(""), other_tc = std::nan("");  ///< t_c medians over the common queries [s].
+  double ratio() const { return other_tc / mr_tc; }
+};
+
+Speedup speedup(const std::vector<Run>& runs, const std::string& suite, int gaps, const std::string& method) {
+  Speedup u;
+  u.suite = suite;
+  u.method = method;
+  u.gaps = gaps;
+  std::map<std::pair<std::string, int>, const Run*> mr;
+  for (const Run& r : runs)
+    if (r.suite == suite && (gaps == 0 || r.walls == gaps) && r.method == "mr") mr[{r.case_name, r.repeat}] = &r;
+  std::vector<double> a, b;
+  for (const Run& r : runs) {
+    if (r.suite != suite || (gaps != 0 && r.walls != gaps) || r.method != method) continue;
+    auto it = mr.find({r.case_name, r.repeat});
+    if (it == mr.end()) continue;
+    ++u.queries;
+    if (!r.o.ok || !it->second->o.ok) continue;
+    ++u.common;
+    a.push_back(it->second->o.planning_time_s);
+    b.push_back(r.o.planning_time_s);
+  }
+  u.mr_tc = quantile(a, 0.5);
+  u.other_tc = quantile(b, 0.5);
+  return u;
+}
+
+/// "3.2x" (mr faster), "0.5x (method faster)", or "none in common".
+std::string speedup_text(const Speedup& u) {
+  if (u.common == 0) return "none in common";
+  const double r = u.ratio();
+  return num(r, 3) + "x" + (r < 1.0 ? " (" + u.method + " faster)" : "");
+}
 
 // ---------------------------------------------------------------------------------------------
 
@@ -527,44 +576,82 @@ int run_bench(int argc, char** argv) {
     }
   }
 
+  // --- speed-ups: MR over each other method, only over the queries both solved
+  std::vector<Speedup> speedups;
+  if (std::find(methods.begin(), methods.end(), tn::planner::Method::kMr) != methods.end()) {
+    for (const auto& suite_name : suites) {
+      std::vector<int> groups{0};  // 0: the whole suite; maze: also per number of gaps
+      if (suite_name == "maze")
+        for (int w = 1; w <= *maze_walls; ++w) groups.push_back(w);
+      for (auto m : methods) {
+        if (m == tn::planner::Method::kMr) continue;
+        for (int g : groups)
+          speedups.push_back(speedup(runs, suite_name, g, tn::planner::to_string(m)));
+      }
+    }
+  }
+
   // --- table
-  std::printf("\nTable I (t_c over all plans; l, t_e, SE(3) pieces: medians over verified plans)\n");
+  std::printf("\nTable I (success: verified plans; t_c, l, t_e, SE(3) pieces: over verified plans only)\n");
   std::printf("%-7s %-6s %9s %12s %12s %9s %8s %5s %9s\n", "suite", "method", "success", "t_c med ms", "t_c p90 ms",
               "l m", "t_e s", "SE3", "map ms");
   for (const Summary& s : summaries) {
+    const bool any = s.success > 0;
     std::printf("%-7s %-6s %4d/%-4d %12s %12s %9s %8s %5s %9s\n", s.suite.c_str(), s.method.c_str(), s.success, s.runs,
-                ms(s.tc_median).c_str(), ms(s.tc_p90).c_str(), s.success ? num(s.length, 4).c_str() : "-",
-                s.success ? num(s.duration, 4).c_str() : "-", s.success ? num(s.se3_pieces, 3).c_str() : "-",
-                ms(s.map_build).c_str());
+                any ? ms(s.tc_median).c_str() : "fail", any ? ms(s.tc_p90).c_str() : "fail",
+                any ? num(s.length, 4).c_str() : "-", any ? num(s.duration, 4).c_str() : "-",
+                any ? num(s.se3_pieces, 3).c_str() : "-", ms(s.map_build).c_str());
+  }
+  if (!speedups.empty()) {
+    std::printf("\nSpeed-up of mr over each method, over the queries both solved (t_c medians on those)\n");
+    std::printf("%-7s %-5s %-6s %9s %12s %12s %10s\n", "suite", "gaps", "method", "common", "mr ms", "method ms",
+                "speed-up");
+    for (const Speedup& u : speedups) {
+      if (u.gaps != 0) continue;
+      std::printf("%-7s %-5s %-6s %4d/%-4d %12s %12s %10s\n", u.suite.c_str(), "all", u.method.c_str(), u.common,
+                  u.queries, u.common ? ms(u.mr_tc).c_str() : "-", u.common ? ms(u.other_tc).c_str() : "-",
+                  speedup_text(u).c_str());
+    }
   }
   if (!maze_rows.empty()) {
-    std::printf("\nMaze: success count and t_c median per number of gaps\n%-5s", "gaps");
+    std::printf("\nMaze: success count and t_c median (verified plans) per number of gaps\n%-5s", "gaps");
     for (auto m : methods) std::printf(" %18s", tn::planner::to_string(m));
+    for (auto m : methods)
+      if (m != tn::planner::Method::kMr && !speedups.empty())
+        std::printf(" %-24s", (std::string("mr vs ") + tn::planner::to_string(m)).c_str());
     std::printf("\n");
     for (int w = 1; w <= *maze_walls; ++w) {
       std::printf("%-5d", w);
       for (auto m : methods) {
         for (const MazeRow& row : maze_rows) {
           if (row.gaps == w && row.s.method == tn::planner::to_string(m))
-            std::printf(" %4d/%-3d %9s", row.s.success, row.s.runs, (ms(row.s.tc_median) + " ms").c_str());
+            std::printf(" %4d/%-3d %9s", row.s.success, row.s.runs,
+                        row.s.success ? (ms(row.s.tc_median) + " ms").c_str() : "fail");
         }
       }
+      for (const Speedup& u : speedups)
+        if (u.suite == "maze" && u.gaps == w)
+          std::printf(" %-24s", (tn::str("n=", u.common, " ") + speedup_text(u)).c_str());
       std::printf("\n");
     }
   }
 
   // --- files
-  std::ostringstream sc, js, rc, mc;
-  sc << "suite,method,runs,success,timeouts,tc_median_s,tc_p90_s,tc_ok_median_s,length_m,duration_s,se3_pieces,"
+  std::ostringstream sc, js, rc, mc, uc;
+  uc << "suite,gaps,method,queries,common,mr_tc_median_s,method_tc_median_s,speedup\n";
+  for (const Speedup& u : speedups)
+    uc << u.suite << ',' << u.gaps << ',' << u.method << ',' << u.queries << ',' << u.common << ','
+       << num(u.mr_tc, 9) << ',' << num(u.other_tc, 9) << ',' << (u.common ? num(u.ratio(), 9) : "") << '\n';
+  sc << "suite,method,runs,success,timeouts,tc_median_s,tc_p90_s,fail_tc_median_s,length_m,duration_s,se3_pieces,"
         "map_build_s\n";
   for (const Summary& s : summaries)
     sc << s.suite << ',' << s.method << ',' << s.runs << ',' << s.success << ',' << s.timeouts << ','
-       << num(s.tc_median, 9) << ',' << num(s.tc_p90, 9) << ',' << num(s.tc_ok_median, 9) << ',' << num(s.length, 9)
+       << num(s.tc_median, 9) << ',' << num(s.tc_p90, 9) << ',' << num(s.fail_tc_median, 9) << ',' << num(s.length, 9)
        << ',' << num(s.duration, 9) << ',' << num(s.se3_pieces, 9) << ',' << num(s.map_build, 9) << '\n';
-  mc << "gaps,method,runs,success,timeouts,tc_median_s,tc_p90_s,tc_ok_median_s\n";
+  mc << "gaps,method,runs,success,timeouts,tc_median_s,tc_p90_s,fail_tc_median_s\n";
   for (const MazeRow& row : maze_rows)
     mc << row.gaps << ',' << row.s.method << ',' << row.s.runs << ',' << row.s.success << ',' << row.s.timeouts << ','
-       << num(row.s.tc_median, 9) << ',' << num(row.s.tc_p90, 9) << ',' << num(row.s.tc_ok_median, 9) << '\n';
+       << num(row.s.tc_median, 9) << ',' << num(row.s.tc_p90, 9) << ',' << num(row.s.fail_tc_median, 9) << '\n';
   rc << "suite,case,walls,seed,method,repeat,ok,timeout,planning_time_s";
   for (const char* k : kStages) rc << ",t_" << k << "_s";
   rc << ",length_m,duration_s,se3_pieces,map_build_s,reason\n";
@@ -583,7 +670,7 @@ int run_bench(int argc, char** argv) {
     return tn::str("{\"suite\": ", jstr(s.suite), ", \"method\": ", jstr(s.method), ", \"runs\": ", s.runs,
                    ", \"success\": ", s.success, ", \"timeouts\": ", s.timeouts,
                    ", \"tc_median_s\": ", jnum(s.tc_median), ", \"tc_p90_s\": ", jnum(s.tc_p90),
-                   ", \"tc_ok_median_s\": ", jnum(s.tc_ok_median), ", \"length_m\": ", jnum(s.length),
+                   ", \"fail_tc_median_s\": ", jnum(s.fail_tc_median), ", \"length_m\": ", jnum(s.length),
                    ", \"duration_s\": ", jnum(s.duration), ", \"se3_pieces\": ", jnum(s.se3_pieces),
                    ", \"map_build_s\": ", jnum(s.map_build), "}");
   };
@@ -600,6 +687,14 @@ int run_bench(int argc, char** argv) {
   for (std::size_t i = 0; i < maze_rows.size(); ++i) {
     std::string sj = summary_json(maze_rows[i].s);
     js << "    {\"gaps\": " << maze_rows[i].gaps << ", " << sj.substr(1) << (i + 1 < maze_rows.size() ? ",\n" : "\n");
+  }
+  js << "  ],\n  \"speedups\": [\n";
+  for (std::size_t i = 0; i < speedups.size(); ++i) {
+    const Speedup& u = speedups[i];
+    js << "    {\"suite\": " << jstr(u.suite) << ", \"gaps\": " << u.gaps << ", \"method\": " << jstr(u.method)
+       << ", \"queries\": " << u.queries << ", \"common\": " << u.common << ", \"mr_tc_median_s\": " << jnum(u.mr_tc)
+       << ", \"method_tc_median_s\": " << jnum(u.other_tc)
+       << ", \"speedup\": " << (u.common ? jnum(u.ratio()) : "null") << "}" << (i + 1 < speedups.size() ? ",\n" : "\n");
   }
   js << "  ],\n  \"runs\": [\n";
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -620,13 +715,13 @@ int run_bench(int argc, char** argv) {
   }
   js << "  ]\n}\n";
   bool files_ok = write_file(out_dir / "summary.csv", sc.str()) && write_file(out_dir / "summary.json", js.str()) &&
-                  write_file(out_dir / "runs.csv", rc.str());
+                  write_file(out_dir / "runs.csv", rc.str()) && write_file(out_dir / "speedup.csv", uc.str());
   if (!maze_rows.empty()) files_ok = files_ok && write_file(out_dir / "maze.csv", mc.str());
   if (!files_ok) {
     std::fprintf(stderr, "tn bench: cannot write the results to %s\n", out_dir.string().c_str());
     return kExitFailed;
   }
-  std::printf("\nwrote %s/{summary.csv,summary.json,runs.csv%s} in %.1f s\n", out_dir.string().c_str(),
+  std::printf("\nwrote %s/{summary.csv,summary.json,runs.csv,speedup.csv%s} in %.1f s\n", out_dir.string().c_str(),
               maze_rows.empty() ? "" : ",maze.csv", bench_watch.elapsed_s());
 
   if (!args->has("no-plots")) {

@@ -65,7 +65,7 @@ TEST(BenchCli, TinyMazeWritesTableFilesWithOneRowPerMethod) {
   const auto summary = lines(slurp(dir + "/summary.csv"));
   ASSERT_EQ(summary.size(), 4u) << slurp(dir + "/summary.csv");
   EXPECT_EQ(summary[0],
-            "suite,method,runs,success,timeouts,tc_median_s,tc_p90_s,tc_ok_median_s,length_m,duration_s,se3_pieces,"
+            "suite,method,runs,success,timeouts,tc_median_s,tc_p90_s,fail_tc_median_s,length_m,duration_s,se3_pieces,"
             "map_build_s");
   std::vector<std::string> methods;
   for (std::size_t i = 1; i < summary.size(); ++i) {
@@ -75,8 +75,12 @@ TEST(BenchCli, TinyMazeWritesTableFilesWithOneRowPerMethod) {
     methods.push_back(f[1]);
     EXPECT_EQ(f[2], "1");                     // one plan
     EXPECT_TRUE(f[3] == "0" || f[3] == "1");  // success count
-    EXPECT_GT(std::stod(f[5]), 0.0);          // t_c median
+    // t_c is over verified plans only: empty for a method that solved nothing, whose time is
+    // fail_tc_median_s instead.
+    EXPECT_EQ(f[5].empty(), f[3] == "0") << summary[i];
+    EXPECT_EQ(f[7].empty(), f[3] == "1") << summary[i];
     if (f[3] == "1") {
+      EXPECT_GT(std::stod(f[5]), 0.0);
       EXPECT_GT(std::stod(f[8]), 3.0);  // the route is ≥ 3 m long
       EXPECT_GT(std::stod(f[9]), 0.0);
     }
@@ -89,7 +93,7 @@ TEST(BenchCli, TinyMazeWritesTableFilesWithOneRowPerMethod) {
 
   const auto maze = lines(slurp(dir + "/maze.csv"));
   ASSERT_EQ(maze.size(), 4u);
-  EXPECT_EQ(maze[0], "gaps,method,runs,success,timeouts,tc_median_s,tc_p90_s,tc_ok_median_s");
+  EXPECT_EQ(maze[0], "gaps,method,runs,success,timeouts,tc_median_s,tc_p90_s,fail_tc_median_s");
   for (std::size_t i = 1; i < maze.size(); ++i) EXPECT_EQ(fields(maze[i])[0], "1");
 
   const std::string json = slurp(dir + "/summary.json");
@@ -102,8 +106,32 @@ TEST(BenchCli, TinyMazeWritesTableFilesWithOneRowPerMethod) {
        p = json.find("\"suite\": \"maze\", \"method\"", p + 1))
     ++count;
   EXPECT_EQ(count, 3u + 3u);  // summary rows + maze rows
-  // The R3-only baseline cannot pass a gap narrower than its sphere: an honest failure.
+  // The R3-only baseline cannot pass a gap narrower than its sphere: an honest failure, shown as
+  // "fail" in the table, never as a time.
   EXPECT_EQ(fields(summary[3])[3], "0") << summary[3];
+  bool r3_row = false;
+  for (const auto& l : lines(r.out)) {
+    if (l.rfind("maze    r3 ", 0) != 0) continue;
+    r3_row = true;
+    EXPECT_NE(l.find("0/1"), std::string::npos) << l;
+    EXPECT_NE(l.find("fail"), std::string::npos) << l;
+    EXPECT_EQ(l.find(" ms"), std::string::npos) << l;
+  }
+  EXPECT_TRUE(r3_row) << r.out;
+  // Speed-ups only over the queries both solved: mr vs r3 has none in common.
+  const auto speed = lines(slurp(dir + "/speedup.csv"));
+  ASSERT_EQ(speed.size(), 5u) << slurp(dir + "/speedup.csv");  // han, r3 x (suite, 1 gap)
+  EXPECT_EQ(speed[0], "suite,gaps,method,queries,common,mr_tc_median_s,method_tc_median_s,speedup");
+  for (std::size_t i = 1; i < speed.size(); ++i) {
+    const auto f = fields(speed[i]);
+    ASSERT_GE(f.size(), 7u) << speed[i];
+    EXPECT_EQ(f[3], "1") << speed[i];
+    if (f[2] == "r3") {
+      EXPECT_EQ(f[4], "0") << speed[i];
+      EXPECT_TRUE(f.size() == 7 || f[7].empty()) << speed[i];  // no ratio without a common success
+    }
+  }
+  EXPECT_NE(r.out.find("none in common"), std::string::npos) << r.out;
   // The picture world's trajectories are kept for the figures.
   for (const char* m : {"mr", "han", "r3"})
     EXPECT_FALSE(slurp(dir + "/traj_maze_" + std::string(m) + ".json").empty()) << m;
