@@ -35,3 +35,29 @@ han:
     # the limits are the vehicle's (vehicle.yaml), as for MR-search.
     limit_margin_rel: 0.03
     weights: {time: 262144, corridor: 1.28e7, velocity: 1.28e6, acceleration: 1.28e6, jerk: 1.28e5, thrust: 1.28e6, body_rate: 1.28e6}
+
+# liu: Liu et al., "Search-based Motion Planning for Aggressive Flight in SE(3)" (RA-L 2018) after
+# their code (github.com/sikang/mpl_ros; paths relative to mpl_test_node/): motion-primitive
+# lattice, weighted A*, body ellipsoid under the flatness attitude checked along every primitive
+# (libs/planner/src/baseline_liu.cpp). 2D first (the Office run, launch/ellipsoid_planner_node/
+# test.launch:42 use_3d false), the 3D lattice behind a node budget when 2D fails.
+liu:
+  control: jerk              # jerk inputs, state p, v, a (use_acc true, use_jrk false): test.launch:44-45
+  # Not Liu's: a chain of constant-jerk primitives has a jerk jump at every joint, which our
+  # verifier (the same as MR-search's) rejects; the found chain is returned jerk-continuous (each
+  # primitive -> the degree-7 piece between its end states, junction jerk = mean of the inputs),
+  # re-checked for collision and limits like the primitives.
+  smooth_jerk: true
+  dt: 0.2                    # [s] test.launch:3, 36
+  u_max: 60.0                # per horizontal axis: test.launch:39
+  u_max_z: 60.0              # 3D only; Liu's node default 1.0 (ellipsoid_planner_node.cpp:57) is for flat worlds
+  levels: 2                  # input levels each side of 0 per axis (num): test.launch:46
+  w: 10000.0                 # time weight: test.launch:47
+  epsilon: 2.0               # weighted A*: test.launch:48
+  goal_tolerance: 2.0        # [m] goal region: ellipsoid_planner_node.cpp:74
+  goal_speed_tolerance: 2.0  # [m/s] ellipsoid_planner_node.cpp:74
+  max_closing: 10.0          # [s] ours: the piece from the goal region to rest at the goal
+  check_step: 0.04           # [m] ours (theirs ~ one radius, mpl_external_planner/.../ellipsoid_util.h:69)
+  max_expansions_2d: 100000  # Liu: none (max_num -1, test.launch:4); ours bounds a closed bay (Office: 28.7k)
+  use_3d_fallback: true
+  max_expansions_3d: 5000    # 125 inputs per node: ~1 ms per expansion here

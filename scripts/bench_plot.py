@@ -24,8 +24,8 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot_traj  # noqa: E402
 
-COLORS = {"mr": "tab:red", "han": "tab:green", "r3": "tab:blue"}
-LABELS = {"mr": "MR-search (proposed)", "han": "Han et al.", "r3": "R3-only"}
+COLORS = {"mr": "tab:red", "han": "tab:green", "r3": "tab:blue", "liu": "tab:purple"}
+LABELS = {"mr": "MR-search (proposed)", "han": "Han et al.", "r3": "R3-only", "liu": "Liu et al."}
 
 
 def maze_figure(bench, out):

@@ -45,7 +45,7 @@ using tn::cli::kExitOk;
 namespace fs = std::filesystem;
 
 constexpr const char* kUsage =
-    "usage: tn bench [--suite office|forest|maze|all] [--repeat N] [--out DIR] [--methods mr,han,r3]\n"
+    "usage: tn bench [--suite office|forest|maze|all] [--repeat N] [--out DIR] [--methods mr,han,r3,liu]\n"
     "                [--timeout-s S] [--config planner.yaml] [--vehicle vehicle.yaml] [--forest-seed K]\n"
     "                [--no-plots] [--quiet]\n"
     "Benchmarks the planning methods (paper Sec. V-A, Table I and the Maze figure) on generated worlds.\n"
@@ -58,7 +58,8 @@ constexpr const char* kUsage =
     "(world and repeat) both solved, with their count. Writes DIR/summary.csv, DIR/summary.json,\n"
     "DIR/runs.csv, DIR/maze.csv, DIR/speedup.csv and, with scripts/bench_plot.py, DIR/maze.png and\n"
     "DIR/traj_<suite>.png.\n"
-    "Defaults: --suite all --repeat 3 --out bench_out --methods mr,han,r3 --timeout-s 60 (per plan).\n"
+    "Defaults: --suite all --repeat 3 --out bench_out --methods mr,han,r3 --timeout-s 60 (per plan);\n"
+    "liu (Liu et al.'s lattice search, seconds per plan) only when asked for.\n"
     "Exit 0: the bench ran (plan failures are results); 1: a world, map or output file failed; 2: bad input.\n";
 
 int bad(const std::string& msg) {
@@ -326,9 +327,9 @@ std::string ms(double s) { return std::isfinite(s) ? tn::str(num(1e3 * s, 4)) : 
 /// over the queries (world and repeat) that both solved.
 struct Speedup {
   std::string suite, method;
-  int gaps = 0;     ///< Maze: the number of gaps; 0: the whole suite.
-  int queries = 0;  ///< Queries MR-search and the method both ran.
-  int common = 0;   ///< ... of which both solved.
+  int gaps = 0;                                          ///< Maze: the number of gaps; 0: the whole suite.
+  int queries = 0;                                       ///< Queries MR-search and the method both ran.
+  int common = 0;                                        ///< ... of which both solved.
   double mr_tc = std::nan(""), other_tc = std::nan("");  ///< t_c medians over the common queries [s].
   double ratio() const { return other_tc / mr_tc; }
 };
@@ -585,8 +586,7 @@ int run_bench(int argc, char** argv) {
         for (int w = 1; w <= *maze_walls; ++w) groups.push_back(w);
       for (auto m : methods) {
         if (m == tn::planner::Method::kMr) continue;
-        for (int g : groups)
-          speedups.push_back(speedup(runs, suite_name, g, tn::planner::to_string(m)));
+        for (int g : groups) speedups.push_back(speedup(runs, suite_name, g, tn::planner::to_string(m)));
       }
     }
   }
@@ -640,8 +640,8 @@ int run_bench(int argc, char** argv) {
   std::ostringstream sc, js, rc, mc, uc;
   uc << "suite,gaps,method,queries,common,mr_tc_median_s,method_tc_median_s,speedup\n";
   for (const Speedup& u : speedups)
-    uc << u.suite << ',' << u.gaps << ',' << u.method << ',' << u.queries << ',' << u.common << ','
-       << num(u.mr_tc, 9) << ',' << num(u.other_tc, 9) << ',' << (u.common ? num(u.ratio(), 9) : "") << '\n';
+    uc << u.suite << ',' << u.gaps << ',' << u.method << ',' << u.queries << ',' << u.common << ',' << num(u.mr_tc, 9)
+       << ',' << num(u.other_tc, 9) << ',' << (u.common ? num(u.ratio(), 9) : "") << '\n';
   sc << "suite,method,runs,success,timeouts,tc_median_s,tc_p90_s,fail_tc_median_s,length_m,duration_s,se3_pieces,"
         "map_build_s\n";
   for (const Summary& s : summaries)
@@ -693,8 +693,8 @@ int run_bench(int argc, char** argv) {
     const Speedup& u = speedups[i];
     js << "    {\"suite\": " << jstr(u.suite) << ", \"gaps\": " << u.gaps << ", \"method\": " << jstr(u.method)
        << ", \"queries\": " << u.queries << ", \"common\": " << u.common << ", \"mr_tc_median_s\": " << jnum(u.mr_tc)
-       << ", \"method_tc_median_s\": " << jnum(u.other_tc)
-       << ", \"speedup\": " << (u.common ? jnum(u.ratio()) : "null") << "}" << (i + 1 < speedups.size() ? ",\n" : "\n");
+       << ", \"method_tc_median_s\": " << jnum(u.other_tc) << ", \"speedup\": " << (u.common ? jnum(u.ratio()) : "null")
+       << "}" << (i + 1 < speedups.size() ? ",\n" : "\n");
   }
   js << "  ],\n  \"runs\": [\n";
   for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -24,7 +24,7 @@ using tn::cli::kExitOk;
 
 constexpr const char* kUsage =
     "usage: tn plan --map WORLD.(pcd|stl) --start x,y,z --goal x,y,z --out TRAJ.json\n"
-    "               [--method mr|han|r3] [--config planner.yaml] [--vehicle vehicle.yaml]\n"
+    "               [--method mr|han|r3|liu] [--config planner.yaml] [--vehicle vehicle.yaml]\n"
     "               [--plot TRAJ.png] [--quiet]\n"
     "       tn plan --map plan_N.pcd --query plan_N.yaml --out TRAJ.json [options]\n"
     "Plans from rest at --start to rest at --goal (metres, ENU) on the obstacle cloud (PCD) or mesh\n"

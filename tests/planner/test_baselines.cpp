@@ -116,4 +116,34 @@ TEST(Baselines, HanPassesTwoTiltedGaps) {
   EXPECT_EQ(mesh_contacts(r.traj, world->mesh, f.vehicle), 0);
 }
 
+// Liu et al.'s lattice planner solves the Office query (their own demo query) in 2D, and what it
+// returns passed the verifier: jerk-continuous (the raw constant-jerk chain would not be).
+TEST(Baselines, LiuSolvesTheOfficeQueryIn2d) {
+  Fixture f(Method::kLiu);
+  auto world = tn::map::make_office(std::string(TN_SOURCE_DIR) + "/data/worlds/office/office.stl");
+  ASSERT_TRUE(world.ok()) << world.status().message();
+  const PlanResult r = f.plan(*world);
+  ASSERT_TRUE(r.ok) << r.reason;
+  ASSERT_FALSE(r.segments.empty());
+  EXPECT_NE(r.segments.back().note.find("2D lattice"), std::string::npos) << r.segments.back().note;
+  EXPECT_GT(r.traj.length(), 20.5);
+  for (double t = 0; t < r.traj.duration(); t += 0.01) EXPECT_NEAR(r.traj.position(t).z(), 1.3, 0.05) << t;
+  EXPECT_EQ(mesh_contacts(r.traj, world->mesh, f.vehicle), 0);
+}
+
+TEST(Baselines, LiuWithoutJerkSmoothingIsRejectedByTheVerifier) {
+  // The raw chain of constant-jerk primitives jumps in jerk at every joint: the same verifier as
+  // MR-search's refuses it (the reason smooth_jerk exists).
+  Fixture f(Method::kLiu);
+  f.options.baselines.liu.smooth_jerk = false;
+  tn::map::MazeOptions mo;
+  mo.walls = 1;
+  auto world = tn::map::make_maze(101, mo);
+  ASSERT_TRUE(world.ok()) << world.status().message();
+  const PlanResult r = f.plan(*world);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reason.find("jerk jumps"), std::string::npos) << r.reason;
+  EXPECT_FALSE(r.rejected.empty());
+}
+
 }  // namespace

@@ -109,7 +109,8 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
   }
   auto raw_path = whole_route_search(ctx, *grid, start.p, goal.p);
   if (!raw_path)
-    return fail(ctx, str("Han: no path with ", clearance, " m clearance (", cells, " cells): ", raw_path.status().message()));
+    return fail(
+        ctx, str("Han: no path with ", clearance, " m clearance (", cells, " cells): ", raw_path.status().message()));
 
   // 2. Simplification and resampling.
   std::vector<Vector3d> path;
@@ -135,7 +136,8 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     for (std::size_t i = 0; i + 1 < n;) {
       if (ctx.expired()) return fail(ctx, ctx.deadline_error("Han: corridors").message());
       std::size_t k = i + 1;  // the farthest visible sample closer than max_seed_length
-      while (k + 1 < n && (path[k + 1] - path[i]).norm() < ho.max_seed_length_m && grid_visible(*grid, path[i], path[k + 1]))
+      while (k + 1 < n && (path[k + 1] - path[i]).norm() < ho.max_seed_length_m &&
+             grid_visible(*grid, path[i], path[k + 1]))
         ++k;
       auto c = builder.line(path[i], path[k], ctx.maps.points);
       if (!c) return fail(ctx, str("Han: corridor ", polys.size(), ": ", c.status().message()));
@@ -144,7 +146,8 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
       while (j + 1 < n && polys.back().contains(path[j + 1])) ++j;
       if (j + 1 >= n) break;
       // Han: i = (1·i + 4·j) / 5 in integers; at least one sample on (theirs could stall there).
-      const std::size_t next = i + static_cast<std::size_t>(std::floor(ho.next_seed_fraction * static_cast<double>(j - i)));
+      const std::size_t next =
+          i + static_cast<std::size_t>(std::floor(ho.next_seed_fraction * static_cast<double>(j - i)));
       i = std::max(i + 1, next);
     }
     if (ho.floor_ceiling) {
@@ -174,9 +177,11 @@ void plan_han(Context& ctx, const traj::State& start, const traj::State& goal) {
     res = optim::optimize(prob, oo);
   }
   if (!res.status.ok()) return fail(ctx, "Han: SE(3) optimisation: " + res.status.message());
-  ctx.result.segments.push_back(SegmentReport{start.p, goal.p, "SE3",
-                                              str(polys.size(), " corridors, ", path.size(), " path samples, ",
-                                                  cells, " clearance cells; ", res.summary.brief()),
+  ctx.result.segments.push_back(SegmentReport{start.p,
+                                              goal.p,
+                                              "SE3",
+                                              str(polys.size(), " corridors, ", path.size(), " path samples, ", cells,
+                                                  " clearance cells; ", res.summary.brief()),
                                               {}});
   if (ctx.expired()) {
     ctx.result.rejected = res.traj;

@@ -57,6 +57,48 @@ Status HanOptions::validate() const {
   return optim.validate().with_context("han.optim");
 }
 
+Status LiuOptions::load(const ConfigNode& node) {
+  TN_RETURN_IF_ERROR(node.get("control", control, {"jerk", "snap"}));
+  TN_RETURN_IF_ERROR(node.get("smooth_jerk", smooth_jerk));
+  TN_RETURN_IF_ERROR(node.get("dt", dt_s, Range::OpenClosed(0, 2), "s"));
+  TN_RETURN_IF_ERROR(node.get("u_max", u_max, Range::OpenClosed(0, 10000), ""));
+  TN_RETURN_IF_ERROR(node.get("u_max_z", u_max_z, Range::OpenClosed(0, 10000), ""));
+  TN_RETURN_IF_ERROR(node.get("levels", levels, Range::Closed(1, 5)));
+  TN_RETURN_IF_ERROR(node.get("w", w, Range::OpenClosed(0, 1e9), ""));
+  TN_RETURN_IF_ERROR(node.get("epsilon", epsilon, Range::Closed(1, 10), ""));
+  TN_RETURN_IF_ERROR(node.get("goal_tolerance", goal_tolerance_m, Range::OpenClosed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(node.get("goal_speed_tolerance", goal_speed_tolerance_mps, Range::OpenClosed(0, 30), "m/s"));
+  TN_RETURN_IF_ERROR(node.get("max_closing", max_closing_s, Range::OpenClosed(0, 60), "s"));
+  TN_RETURN_IF_ERROR(node.get("check_step", check_step_m, Range::OpenClosed(0, 1), "m"));
+  TN_RETURN_IF_ERROR(node.get("max_expansions_2d", max_expansions_2d, Range::Closed(0, 1e8)));
+  TN_RETURN_IF_ERROR(node.get("use_3d_fallback", use_3d_fallback));
+  TN_RETURN_IF_ERROR(node.get("max_expansions_3d", max_expansions_3d, Range::Closed(1, 1e8)));
+  const Status st = validate();
+  return st.ok() ? st : st.with_context(node.where());
+}
+
+Status LiuOptions::validate() const {
+  if (control != "jerk" && control != "snap")
+    return InvalidArgument("liu options: control '", control, "' is not jerk or snap");
+  const std::pair<const char*, std::pair<double, Range>> checks[] = {
+      {"dt", {dt_s, Range::OpenClosed(0, 2)}},
+      {"u_max", {u_max, Range::OpenClosed(0, 10000)}},
+      {"u_max_z", {u_max_z, Range::OpenClosed(0, 10000)}},
+      {"levels", {levels, Range::Closed(1, 5)}},
+      {"w", {w, Range::OpenClosed(0, 1e9)}},
+      {"epsilon", {epsilon, Range::Closed(1, 10)}},
+      {"goal_tolerance", {goal_tolerance_m, Range::OpenClosed(0, 10)}},
+      {"goal_speed_tolerance", {goal_speed_tolerance_mps, Range::OpenClosed(0, 30)}},
+      {"max_closing", {max_closing_s, Range::OpenClosed(0, 60)}},
+      {"check_step", {check_step_m, Range::OpenClosed(0, 1)}},
+      {"max_expansions_2d", {max_expansions_2d, Range::Closed(0, 1e8)}},
+      {"max_expansions_3d", {max_expansions_3d, Range::Closed(1, 1e8)}}};
+  for (const auto& [name, vr] : checks)
+    if (!std::isfinite(vr.first) || !vr.second.contains(vr.first))
+      return InvalidArgument("liu options: ", name, " = ", vr.first, " is outside ", vr.second.to_string());
+  return Status::Ok();
+}
+
 Status BaselineOptions::load_from(const ConfigNode& planner_node) {
   std::string file;
   TN_RETURN_IF_ERROR(planner_node.get("baselines", file));
@@ -75,10 +117,16 @@ Status BaselineOptions::load_from(const ConfigNode& planner_node) {
   auto h = root->child("han");
   if (!h) return h.status();
   TN_RETURN_IF_ERROR(han.load(*h));
+  auto l = root->child("liu");
+  if (!l) return l.status();
+  TN_RETURN_IF_ERROR(liu.load(*l));
   TN_RETURN_IF_ERROR(root->finish());
   return validate();
 }
 
-Status BaselineOptions::validate() const { return han.validate(); }
+Status BaselineOptions::validate() const {
+  TN_RETURN_IF_ERROR(han.validate());
+  return liu.validate();
+}
 
 }  // namespace tn::planner

@@ -3,6 +3,7 @@
 //  * R3-only: the common sphere-model planner: one LRS over the whole route, corridors on the
 //    sphere's C-space, R3 MINCO. Fails wherever a gap needs attitude — its honest result.
 //  * Han et al., "Fast-Racing" (RA-L 2021), as their code runs it: baseline_han.cpp.
+//  * Liu et al., search-based SE(3) planning (RA-L 2018), after mpl_ros: baseline_liu.cpp.
 #include <algorithm>
 #include <cmath>
 
@@ -91,6 +92,8 @@ void plan_baseline(Method method, Context& ctx, search::MrSearch& /*mr*/, const 
       return plan_r3(ctx, start, goal);
     case Method::kHan:
       return plan_han(ctx, start, goal);
+    case Method::kLiu:
+      return plan_liu(ctx, start, goal);
     case Method::kMr:
       break;
   }

@@ -21,5 +21,7 @@ bool grid_visible(const map::VoxelGrid& grid, const Vector3d& a, const Vector3d&
 
 /// Han et al.'s planner as their code runs it (baseline_han.cpp).
 void plan_han(Context& ctx, const traj::State& start, const traj::State& goal);
+/// Liu et al.'s search-based SE(3) planner (baseline_liu.cpp).
+void plan_liu(Context& ctx, const traj::State& start, const traj::State& goal);
 
 }  // namespace tn::planner::internal

@@ -33,7 +33,7 @@ Status check(const char* field, double v, const Range& r, const char* unit = "")
 
 Status PlannerOptions::load(const ConfigNode& node) {
   std::string method_text = to_string(method);
-  TN_RETURN_IF_ERROR(node.get("method", method_text, {"mr", "han", "r3"}));
+  TN_RETURN_IF_ERROR(node.get("method", method_text, {"mr", "han", "r3", "liu"}));
   method = *parse_method(method_text);
   auto sub = [&](const char* key, auto& opts) -> Status {
     auto c = node.child(key);

@@ -28,6 +28,8 @@ const char* to_string(Method m) {
       return "han";
     case Method::kR3:
       return "r3";
+    case Method::kLiu:
+      return "liu";
   }
   return "?";
 }
@@ -36,7 +38,8 @@ Expected<Method> parse_method(const std::string& text) {
   if (text == "mr") return Method::kMr;
   if (text == "han") return Method::kHan;
   if (text == "r3") return Method::kR3;
-  return InvalidArgument("method '", text, "' is not one of mr, han, r3");
+  if (text == "liu") return Method::kLiu;
+  return InvalidArgument("method '", text, "' is not one of mr, han, r3, liu");
 }
 
 struct Planner::Impl {

@@ -52,10 +52,45 @@ struct HanOptions {
   Status validate() const;
 };
 
+/// Liu et al., "Search-based Motion Planning for Aggressive Flight in SE(3)", RA-L 2018, after
+/// their public code (github.com/sikang/mpl_ros; files relative to mpl_test_node/): the Office run
+/// launch/ellipsoid_planner_node/test.launch and src/ellipsoid_planner_node.cpp.
+struct LiuOptions {
+  /// Input of the primitives: "jerk" (state p, v, a: Liu's Office run, test.launch:44-45) or
+  /// "snap" (state p, v, a, j; mpl's use_jrk mode: jerk-continuous, but a far larger lattice).
+  std::string control = "jerk";
+  /// Jerk control: our verifier (the same as MR-search's) requires a jerk-continuous trajectory,
+  /// which a chain of constant-jerk primitives never is. On: the found chain is returned with each
+  /// primitive replaced by the degree-7 piece between its end states (p, v, a exact; the jerk at a
+  /// junction the mean of the inputs on either side), re-checked like the primitives. Not Liu's.
+  bool smooth_jerk = true;
+  double dt_s = 0.2;              ///< Duration of a primitive [s], (0, 2] (test.launch:3, 36).
+  double u_max = 60.0;            ///< Largest input per horizontal axis, (0, 10000] (test.launch:39).
+  double u_max_z = 60.0;          ///< ... vertical (3D), (0, 10000]; Liu's node defaults to 1 (flat worlds).
+  int levels = 2;                 ///< Input levels on each side of 0 per axis, [1, 5] (test.launch:46, num).
+  double w = 10000.0;             ///< Time weight of the edge cost ∫|u|²dt + w·dt, (0, 1e9] (test.launch:47).
+  double epsilon = 2.0;           ///< Heuristic weight (weighted A*), [1, 10] (test.launch:48).
+  double goal_tolerance_m = 2.0;  ///< Goal region radius [m], (0, 10] (ellipsoid_planner_node.cpp:74).
+  double goal_speed_tolerance_mps = 2.0;  ///< ... and speed [m/s], (0, 30] (ellipsoid_planner_node.cpp:74).
+  double max_closing_s = 10.0;            ///< Longest closing piece to rest at the goal [s], (0, 60].
+  /// Collision/limit check step along a primitive [m], (0, 1] (theirs: about one body radius,
+  /// ellipsoid_util.h:69; ours: fine enough for the verifier, with its margin on the body).
+  double check_step_m = 0.04;
+  int max_expansions_2d = 0;      ///< 2D node budget, [0, 1e8]; 0: none (test.launch:4, max_num −1): the timeout.
+  bool use_3d_fallback = true;    ///< When the 2D search fails: the full 3D lattice ...
+  int max_expansions_3d = 20000;  ///< ... behind this node budget, [1, 1e8].
+
+  /// Keys: control, smooth_jerk, dt, u_max, u_max_z, levels, w, epsilon, goal_tolerance, goal_speed_tolerance,
+  /// max_closing, check_step, max_expansions_2d, use_3d_fallback, max_expansions_3d.
+  Status load(const ConfigNode& node);
+  Status validate() const;
+};
+
 struct BaselineOptions {
   HanOptions han;
+  LiuOptions liu;
 
-  /// Reads `baselines: FILE` of a planner config, if present, and that file's `han:` map; every key
+  /// Reads `baselines: FILE` of a planner config, if present, and that file's `han:` and `liu:` maps; every key
   /// of the file must be known. A relative FILE is looked for next to the planner config, else as
   /// config/FILE of the repository or installation (tn::find_repo_file).
   Status load_from(const ConfigNode& planner_node);

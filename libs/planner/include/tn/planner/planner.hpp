@@ -34,8 +34,8 @@
 #include "tn/corridor/corridor.hpp"
 #include "tn/corridor/polytope.hpp"
 #include "tn/map/dual_map.hpp"
-#include "tn/planner/baselines.hpp"
 #include "tn/optim/optimizer.hpp"
+#include "tn/planner/baselines.hpp"
 #include "tn/search/mr_search.hpp"
 #include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/trajectory.hpp"
@@ -47,6 +47,7 @@ enum class Method {
   kMr,   ///< The paper's MR-search pipeline (default).
   kHan,  ///< Baseline after Han et al. 2021: one HRM A* path, corridors along it, SE(3) MINCO over all.
   kR3,   ///< Baseline: sphere model only (LRM search, R3 corridors and MINCO).
+  kLiu,  ///< Baseline after Liu et al. 2018: motion-primitive lattice A* with the body ellipsoid.
 };
 const char* to_string(Method m);
 Expected<Method> parse_method(const std::string& text);
@@ -103,7 +104,8 @@ struct PlannerOptions {
   /// The solver ladder of a chunk (1 to 8 rungs).
   std::vector<R3Attempt> r3_attempts = {{3.0, 1}, {3.0, 2}, {1.0, 1}};
   double max_leg_m = 3.0;  ///< Longest straight leg of the baselines' corridor chains [m], (0, 20].
-  BaselineOptions baselines;  ///< Han (and the other comparison methods): `baselines: FILE` (baselines.hpp).
+  /// Han's and Liu's settings: `baselines: FILE` (tn/planner/baselines.hpp, config/baselines.yaml).
+  BaselineOptions baselines;
   // --- refine
   bool refine = true;  ///< Run the joint refinement (off: the stitched trajectory is the result).
   // --- whole plan
