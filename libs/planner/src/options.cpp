@@ -3,6 +3,7 @@
 namespace tn::planner {
 Status PlannerOptions::load(const ConfigNode& node) {
   TN_RETURN_IF_ERROR(fields::load(*this, node));
+  TN_RETURN_IF_ERROR(baselines.load_from(node));  // `baselines: FILE` (Han's and Liu's settings)
   if (node.has("bounds")) {
     Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
     TN_RETURN_IF_ERROR(node.get("bounds.min", lo, Range::Closed(-1e5, 1e5), "m"));
@@ -22,6 +23,7 @@ Status PlannerOptions::validate() const {
   TN_RETURN_IF_ERROR(optim_se3.validate().with_context("optim_se3"));  // what is not a key
   TN_RETURN_IF_ERROR(optim_r3.validate().with_context("optim_r3"));
   TN_RETURN_IF_ERROR(optim_refine.validate().with_context("optim_refine"));
+  TN_RETURN_IF_ERROR(baselines.validate().with_context("baselines"));
   return Status::Ok();
 }
 
