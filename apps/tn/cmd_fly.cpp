@@ -27,6 +27,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "args.hpp"
@@ -504,8 +505,16 @@ int run_fly(int argc, char** argv) {
   const std::string tracker_cfg = config("tracker-config", "config/tracker.yaml");
   const std::string node_cfg = config("planner-node-config", "config/planner_node.yaml");
   const std::string planner_cfg = config("planner-config", "config/planner.yaml");
-  for (const auto& p : {driver_cfg, mapper_cfg, tracker_cfg, node_cfg, planner_cfg})
-    if (p.empty() || !fs::exists(p)) return bad("config file '" + p + "' not found");
+  for (const auto& [flag, rel, p] : {std::tuple{"driver-config", "config/driver.yaml", driver_cfg},
+                                     {"mapper-config", "config/mapper.yaml", mapper_cfg},
+                                     {"tracker-config", "config/tracker.yaml", tracker_cfg},
+                                     {"planner-node-config", "config/planner_node.yaml", node_cfg},
+                                     {"planner-config", "config/planner.yaml", planner_cfg}}) {
+    if (p.empty())  // not given, and no repository checkout found from here or the binary's directory
+      return bad(std::string("no --") + flag + " given and no " + rel + " found (run from a checkout or pass --" +
+                 flag + " FILE)");
+    if (!fs::exists(p)) return bad(std::string("--") + flag + ": config file '" + p + "' not found");
+  }
 
   int domain = -1;
   if (args->has("domain")) {
