@@ -667,6 +667,15 @@ TEST(Receding, AxisSwingMeasuresTheDetourBeforeTheGapOnly) {
   EXPECT_NEAR(swing, 1.0, 0.05);
   EXPECT_LT(RecedingPlanner::axis_swing(path({Vector3d(1.5, 0, 1.5), Vector3d(4, 0, 1.5), Vector3d(5, 2, 1.5)}), ax),
             0.01);
+  // pass_backtrack's: forward to 2.4, back to 1.8, then through: 0.6 m back; straight through: none.
+  EXPECT_LT(RecedingPlanner::axis_backtrack(path({Vector3d(1.5, 0, 1.5), Vector3d(5, 0, 1.5)}), ax), 0.01);
+  EXPECT_NEAR(RecedingPlanner::axis_backtrack(
+                  path({Vector3d(1.5, 0, 1.5), Vector3d(2.4, 0, 1.8), Vector3d(1.8, 0, 1.6), Vector3d(5, 0, 1.5)}), ax),
+              0.6, 0.05);
+  EXPECT_LT(
+      RecedingPlanner::axis_backtrack(path({Vector3d(1.5, 0, 1.5), Vector3d(4, 0, 1.5), Vector3d(3.5, 1, 1.5)}), ax),
+      0.01)
+      << "what it does past the gap does not count";
 }
 
 // The planning map's frontier points (unknown cells next to free ones, at their centres) are told

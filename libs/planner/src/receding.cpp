@@ -110,6 +110,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("arrival_speed", arrival_speed_mps, Range::OpenClosed(0, 5), "m/s"));
   TN_RETURN_IF_ERROR(n.get("pass_early", pass_early));
   TN_RETURN_IF_ERROR(n.get("pass_swing", pass_swing_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("pass_backtrack", pass_backtrack_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
@@ -1142,12 +1143,19 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // A gap pass flies along the gap's axis: a plan through it that first swings off the axis by more
   // than pass_swing_m beyond where it starts (a wind-up the optimiser settled in: 1.7 m sideways and
   // back before the gap, gaps9814) is not committed; the next attempt, from further along, is.
-  if (out.recovery == "pass" && gap_pass_ && opt_.pass_swing_m > 0) {
+  if (out.recovery == "pass" && gap_pass_ && (opt_.pass_swing_m > 0 || opt_.pass_backtrack_m > 0)) {
     const GapAxis& ax = gap_pass_->axis;
-    if (const double swing = axis_swing(out.result.traj, ax); swing > opt_.pass_swing_m) {
+    if (const double swing = axis_swing(out.result.traj, ax); opt_.pass_swing_m > 0 && swing > opt_.pass_swing_m) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "swing");
       return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", swing,
                       " m farther off its axis than it starts, before the gap"),
+                  !early_pass);
+    }
+    if (const double back = axis_backtrack(out.result.traj, ax);
+        opt_.pass_backtrack_m > 0 && back > opt_.pass_backtrack_m) {
+      dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "backtrack");
+      return fail(str("the plan through the gap at (", ax.center.transpose(), ") goes ", back,
+                      " m back along its axis before it (a wind-up)"),
                   !early_pass);
     }
   }
@@ -1354,6 +1362,18 @@ double RecedingPlanner::axis_swing(const traj::Trajectory& t, const GapAxis& ax)
     worst = std::max(worst, off_axis(q));
   }
   return worst - l0;
+}
+
+double RecedingPlanner::axis_backtrack(const traj::Trajectory& t, const GapAxis& ax) {
+  if (t.empty()) return 0.0;
+  double best = -1e300, back = 0.0;
+  for (const Eigen::Vector3d& q : traj::resample_by_length(t, 0.05)) {
+    const double along = (q - ax.center).dot(ax.normal);
+    if (along > -0.1) break;  // at the gap
+    best = std::max(best, along);
+    back = std::max(back, best - along);
+  }
+  return back;
 }
 
 bool RecedingPlanner::frontier_like(const Eigen::Vector3d& p) const {

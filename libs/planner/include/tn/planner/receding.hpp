@@ -133,6 +133,8 @@ struct RecedingOptions {
   /// A gap pass's plan whose path swings off the gap's axis, before the gap, by more than this
   /// beyond the start's own offset is not committed (a wind-up detour) [m], [0, 10]; 0 = off.
   double pass_swing_m = 0.0;
+  /// ... or that goes back along the axis, before the gap, by more than this [m], [0, 10]; 0 = off.
+  double pass_backtrack_m = 0.0;
   /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
   /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
   double no_return_s = 0.0;
@@ -192,8 +194,8 @@ struct RecedingOptions {
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
   /// arrival_radius [m], arrival_speed [m/s],
-  /// pass_early, pass_swing [m], no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m],
-  /// off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// pass_early, pass_swing [m], pass_backtrack [m], no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop,
+  /// off_plan [m], off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -286,6 +288,9 @@ class RecedingPlanner {
   /// How far the trajectory's path swings off the gap's axis before reaching the gap (until 0.1 m
   /// before the wall's plane), beyond the offset it starts at [m] (pass_swing's measure).
   static double axis_swing(const traj::Trajectory& t, const GapAxis& axis);
+  /// How far the path goes back along the gap's axis (away from the gap) before reaching it, from
+  /// the farthest it got [m] (pass_backtrack's measure: a wind-up before the gap).
+  static double axis_backtrack(const traj::Trajectory& t, const GapAxis& axis);
   std::optional<GapAxis> gap_axis(const std::vector<Eigen::Vector3d>& path) const;
   /// The gap around `near` (a point in the opening, within ~0.1 m of the wall's slab) in a wall of
   /// unit normal `normal` (oriented towards the waypoint): its centre (the centroid of the inflated
