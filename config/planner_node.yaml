@@ -34,6 +34,7 @@ receding:
   arrival_speed: 1.5     # [m/s] ... below this speed
   pass_early: true       # on the way to that standoff, plan through from the moving state once a goal behind the gap on its axis is admissible
   pass_swing: 0.6        # [m] a pass plan swinging off the gap axis (before the gap) by more than this beyond its start is not committed
+  pass_backtrack: 0.3    # [m] ... or going back along the axis before the gap by more than this (a wind-up)
   no_return: 3.0         # [s] after a gap pass, no plan (other than a recovery) back through that gap
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
   hold_past_gap: 0.6     # [m] ... until this far past its last SE(3) instant where the body sphere does not fit (0: the last SE(3) piece's end)
