@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "../common/mesh_contacts.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
@@ -44,23 +45,7 @@ struct Fixture {
   }
 };
 
-/// Instants (every 2 ms) at which the body under its flatness attitude touches the exact mesh.
-int mesh_contacts(const tn::traj::Trajectory& traj, const tn::map::TriangleMesh& mesh, const tn::VehicleConfig& v) {
-  auto bvh = tn::sim::MeshBvh::build(mesh);
-  EXPECT_TRUE(bvh.ok()) << bvh.status().message();
-  if (!bvh) return -1;
-  const Vector3d axes(v.radius_m, v.radius_m, v.half_height_m);
-  int contacts = 0;
-  for (double t = 0; t <= traj.duration(); t += 0.002) {
-    const Vector3d zb = tn::traj::thrust_axis(traj.acceleration(t));
-    const Vector3d ref = std::fabs(zb.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
-    const Vector3d yb = zb.cross(ref).normalized();
-    Eigen::Matrix3d R;
-    R << yb.cross(zb), yb, zb;
-    contacts += bvh->ellipsoid_intersects(traj.position(t), R, axes) ? 1 : 0;
-  }
-  return contacts;
-}
+using tn::test::mesh_contacts;
 
 TEST(Baselines, HanSettingsComeFromTheBaselinesFileAndEqualTheDocumentedDefaults) {
   const Fixture f(Method::kHan);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../common/mesh_contacts.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
@@ -60,28 +61,7 @@ struct Fixture {
   }
 };
 
-/// Instants (every 2 ms) at which the body R·diag(r, r, h) under its flatness attitude touches the
-/// exact mesh; `first` gets the first such time.
-int mesh_contacts(const tn::traj::Trajectory& traj, const tn::map::TriangleMesh& mesh, const tn::VehicleConfig& v,
-                  double* first) {
-  auto bvh = tn::sim::MeshBvh::build(mesh);
-  EXPECT_TRUE(bvh.ok()) << bvh.status().message();
-  if (!bvh) return -1;
-  const Vector3d axes(v.radius_m, v.radius_m, v.half_height_m);
-  int contacts = 0;
-  for (double t = 0; t <= traj.duration(); t += 0.002) {
-    const Vector3d zb = tn::traj::thrust_axis(traj.acceleration(t));
-    // Any heading: the body is symmetric about z_b.
-    const Vector3d ref = std::fabs(zb.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
-    const Vector3d yb = zb.cross(ref).normalized();
-    Eigen::Matrix3d R;
-    R << yb.cross(zb), yb, zb;
-    if (bvh->ellipsoid_intersects(traj.position(t), R, axes)) {
-      if (contacts++ == 0 && first) *first = t;
-    }
-  }
-  return contacts;
-}
+using tn::test::mesh_contacts;
 
 void expect_no_contact_with_mesh(const tn::traj::Trajectory& traj, const tn::map::TriangleMesh& mesh,
                                  const tn::VehicleConfig& v) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <random>
 
 #include "tn/core/vehicle.hpp"
@@ -522,45 +523,63 @@ TEST(Receding, AWallWhoseGapLiesFarAsideLeadsToTheStandoffOnThatGapsAxis) {
   }
 }
 
+// A 0.4 m opening 2 m aside of a vehicle at rest 0.7 m before its wall, the mission behind it,
+// gap_beyond_wall on: the first step lines up with the gap (the approach to its standoff). Then
+// replan_at(now): the vehicle is where the approach plan has it at `now`, the LiDAR has looked
+// through the gap from the standoff, and the planner steps again.
+struct GapAside {
+  World w{0.4, 1.0};  // the opening at (y, z) = (1, 1.5)
+  const Vector3d stuck{4.3, -1.0, 1.5};
+  std::unique_ptr<RecedingPlanner> p;
+  RecedingOutcome approach;
+  Vector3d standoff = Vector3d::Zero();
+
+  explicit GapAside(RecedingOptions o) {
+    w.observe_from(stuck, 2);
+    o.approach_m = 1.5;
+    o.gap_beyond_wall = true;
+    o.min_replan_period_s = 0.0;
+    auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+    EXPECT_TRUE(rp.ok()) << rp.status().message();
+    if (!rp) return;
+    p = std::move(*rp);
+    EXPECT_TRUE(p->set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+    EXPECT_TRUE(p->set_map(w.map.snapshot(), 0).ok());
+    p->set_vehicle_state(at_rest(stuck), 0);
+    approach = p->step(0);
+    standoff = approach.goal.p;
+  }
+  /// The first step planned the approach to the standoff.
+  bool lined_up() const { return p != nullptr && approach.ok && approach.recovery == "approach"; }
+  RecedingOutcome replan_at(TimeNs now) {
+    p->set_vehicle_state(*p->committed_state(now), now);
+    w.observe_from(standoff, 3);  // what the LiDAR sees through the gap from its axis
+    EXPECT_TRUE(p->set_map(w.map.snapshot(), now).ok());
+    EXPECT_NE(p->due(now), ReplanTrigger::kNone);
+    return p->step(now);
+  }
+};
+
 // The gap pass's line-up: the plan through starts once the vehicle comes within 0.3 m of the
 // standoff below 1 m/s (pass_on_arrival), instead of waiting there for rest.
 TEST(Receding, WithPassOnArrivalThePassStartsBeforeTheVehicleComesToRest) {
   for (const bool arrival : {true, false}) {
-    World w(0.4, 1.0);  // the opening at (y, z) = (1, 1.5)
-    const Vector3d stuck(4.3, -1.0, 1.5);
-    w.observe_from(stuck, 2);
     RecedingOptions o = options();
-    o.approach_m = 1.5;
-    o.gap_beyond_wall = true;
     o.pass_on_arrival = arrival;
-    o.min_replan_period_s = 0.0;
-    auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
-    ASSERT_TRUE(rp.ok());
-    RecedingPlanner& p = **rp;
-    ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
-    const auto snap = w.map.snapshot();
-    ASSERT_TRUE(p.set_map(snap, 0).ok());
-    p.set_vehicle_state(at_rest(stuck), 0);
-    const RecedingOutcome out = p.step(0);
-    ASSERT_TRUE(out.ok) << out.reason;
-    ASSERT_EQ(out.recovery, "approach");
-    const Vector3d standoff = out.goal.p;
+    GapAside g(o);
+    ASSERT_TRUE(g.lined_up()) << g.approach.reason;
+    const tn::traj::Trajectory& traj = g.approach.traj;
     // The first instant at which the state a latency later lies within 0.3 m of the standoff below
     // 1 m/s (slowing down for it, not yet at rest).
     const double lat = o.planning_latency_s;
-    auto at = [&](double u) { return out.traj.state(std::min(u + lat, out.traj.duration())); };
+    auto at = [&](double u) { return traj.state(std::min(u + lat, traj.duration())); };
     double t = 0;
-    while (t < out.traj.duration() && !((at(t).p - standoff).norm() < 0.28 && at(t).v.norm() < 0.95)) t += 0.005;
-    const tn::traj::State later = out.traj.state(std::min(t + lat, out.traj.duration()));
-    ASSERT_LT((later.p - standoff).norm(), 0.3);
+    while (t < traj.duration() && !((at(t).p - g.standoff).norm() < 0.28 && at(t).v.norm() < 0.95)) t += 0.005;
+    const tn::traj::State later = at(t);
+    ASSERT_LT((later.p - g.standoff).norm(), 0.3);
     ASSERT_GT(later.v.norm(), o.stop_speed_mps) << "still moving there";
     ASSERT_LT(later.v.norm(), 1.0);
-    const TimeNs now = out.start_time_ns + tn::s_to_ns(t);
-    p.set_vehicle_state(*p.committed_state(now), now);
-    w.observe_from(standoff, 3);  // what the LiDAR sees through the gap from its axis
-    ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
-    ASSERT_NE(p.due(now), ReplanTrigger::kNone);
-    const RecedingOutcome next = p.step(now);
+    const RecedingOutcome next = g.replan_at(g.approach.start_time_ns + tn::s_to_ns(t));
     if (arrival) {
       EXPECT_TRUE(next.attempted) << next.reason;
       EXPECT_EQ(next.recovery, "pass") << next.reason;
@@ -601,38 +620,21 @@ TEST(Receding, AtRestInAGapsMouthThePlanStartsJustOutsideIt) {
 // the same step keeps flying the approach.
 TEST(Receding, WithPassEarlyThePassIsPlannedFromTheWayToTheStandoff) {
   for (const bool early : {true, false}) {
-    World w(0.4, 1.0);  // the opening at (y, z) = (1, 1.5)
-    const Vector3d stuck(4.3, -1.0, 1.5);
-    w.observe_from(stuck, 2);
     RecedingOptions o = options();
-    o.approach_m = 1.5;
-    o.gap_beyond_wall = true;
     o.pass_on_arrival = true;
     o.pass_early = early;
-    o.min_replan_period_s = 0.0;
-    auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
-    ASSERT_TRUE(rp.ok());
-    RecedingPlanner& p = **rp;
-    ASSERT_TRUE(p.set_mission(mission(Vector3d(11, 0, 1.5))).ok());
-    ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
-    p.set_vehicle_state(at_rest(stuck), 0);
-    const RecedingOutcome out = p.step(0);
-    ASSERT_TRUE(out.ok) << out.reason;
-    ASSERT_EQ(out.recovery, "approach");
-    const Vector3d standoff = out.goal.p;
+    GapAside g(o);
+    ASSERT_TRUE(g.lined_up()) << g.approach.reason;
+    const tn::traj::Trajectory& traj = g.approach.traj;
     // Half-way there, at speed.
     double t = 0;
-    while (t < out.traj.duration() && (out.traj.position(t) - standoff).norm() > 0.5 * (stuck - standoff).norm())
+    while (t < traj.duration() && (traj.position(t) - g.standoff).norm() > 0.5 * (g.stuck - g.standoff).norm())
       t += 0.01;
-    const TimeNs now = out.start_time_ns + tn::s_to_ns(t);
-    const tn::traj::State s = *p.committed_state(now);
+    const TimeNs now = g.approach.start_time_ns + tn::s_to_ns(t);
+    const tn::traj::State s = *g.p->committed_state(now);
     ASSERT_GT(s.v.norm(), 1.0) << "still fast";
-    ASSERT_GT((s.p - standoff).norm(), 0.3);
-    p.set_vehicle_state(s, now);
-    w.observe_from(standoff, 3);  // the space behind the gap on its axis becomes known
-    ASSERT_TRUE(p.set_map(w.map.snapshot(), now).ok());
-    ASSERT_NE(p.due(now), ReplanTrigger::kNone);
-    const RecedingOutcome next = p.step(now);
+    ASSERT_GT((s.p - g.standoff).norm(), 0.3);
+    const RecedingOutcome next = g.replan_at(now);
     if (early) {
       ASSERT_TRUE(next.attempted) << next.reason;
       EXPECT_EQ(next.recovery, "pass");
@@ -646,36 +648,32 @@ TEST(Receding, WithPassEarlyThePassIsPlannedFromTheWayToTheStandoff) {
   }
 }
 
-// pass_swing's measure: a path straight along the gap's axis does not swing; one that goes 1 m aside
-// before the gap and back does, by about 1 m; what it does past the gap does not count.
-TEST(Receding, AxisSwingMeasuresTheDetourBeforeTheGapOnly) {
+// pass_swing's and pass_backtrack's measures: a path straight along the gap's axis neither swings
+// nor goes back; one that goes 1 m aside before the gap and back swings by about 1 m; one that goes
+// forward to 2.4 m, back to 1.8 m and then through goes back 0.6 m; what a path does past the gap
+// does not count.
+TEST(Receding, AxisDeviationMeasuresTheDetourBeforeTheGapOnly) {
   const RecedingPlanner::GapAxis ax{Vector3d(3, 0, 1.5), Vector3d(1, 0, 0), Vector3d(1.5, 0, 1.5)};
-  auto path = [](std::initializer_list<Vector3d> pts) {
+  auto dev = [&](std::initializer_list<Vector3d> pts) {
     tn::traj::Trajectory t;
     std::vector<Vector3d> v(pts);
     for (std::size_t i = 0; i + 1 < v.size(); ++i) {
-      tn::traj::State a = at_rest(v[i]), b = at_rest(v[i + 1]);
-      auto p = tn::traj::lqmt(a, b);
+      auto p = tn::traj::lqmt(at_rest(v[i]), at_rest(v[i + 1]));
       EXPECT_TRUE(p.ok());
       if (p) t.append(*p);
     }
-    return t;
+    return RecedingPlanner::axis_deviation(tn::traj::resample_by_length(t, 0.05), ax);
   };
-  EXPECT_LT(RecedingPlanner::axis_swing(path({Vector3d(1.5, 0.2, 1.5), Vector3d(5, 0.2, 1.5)}), ax), 0.01);
-  const double swing = RecedingPlanner::axis_swing(
-      path({Vector3d(1.5, 0, 1.5), Vector3d(2.0, 1.0, 1.5), Vector3d(2.6, 0, 1.5), Vector3d(5, 0, 1.5)}), ax);
-  EXPECT_NEAR(swing, 1.0, 0.05);
-  EXPECT_LT(RecedingPlanner::axis_swing(path({Vector3d(1.5, 0, 1.5), Vector3d(4, 0, 1.5), Vector3d(5, 2, 1.5)}), ax),
-            0.01);
-  // pass_backtrack's: forward to 2.4, back to 1.8, then through: 0.6 m back; straight through: none.
-  EXPECT_LT(RecedingPlanner::axis_backtrack(path({Vector3d(1.5, 0, 1.5), Vector3d(5, 0, 1.5)}), ax), 0.01);
-  EXPECT_NEAR(RecedingPlanner::axis_backtrack(
-                  path({Vector3d(1.5, 0, 1.5), Vector3d(2.4, 0, 1.8), Vector3d(1.8, 0, 1.6), Vector3d(5, 0, 1.5)}), ax),
-              0.6, 0.05);
-  EXPECT_LT(
-      RecedingPlanner::axis_backtrack(path({Vector3d(1.5, 0, 1.5), Vector3d(4, 0, 1.5), Vector3d(3.5, 1, 1.5)}), ax),
-      0.01)
-      << "what it does past the gap does not count";
+  const auto straight = dev({Vector3d(1.5, 0.2, 1.5), Vector3d(5, 0.2, 1.5)});
+  EXPECT_LT(straight.swing, 0.01);
+  EXPECT_LT(straight.backtrack, 0.01);
+  const auto aside = dev({Vector3d(1.5, 0, 1.5), Vector3d(2.0, 1.0, 1.5), Vector3d(2.6, 0, 1.5), Vector3d(5, 0, 1.5)});
+  EXPECT_NEAR(aside.swing, 1.0, 0.05);
+  const auto windup = dev({Vector3d(1.5, 0, 1.5), Vector3d(2.4, 0, 1.8), Vector3d(1.8, 0, 1.6), Vector3d(5, 0, 1.5)});
+  EXPECT_NEAR(windup.backtrack, 0.6, 0.05);
+  const auto past = dev({Vector3d(1.5, 0, 1.5), Vector3d(4, 0, 1.5), Vector3d(5, 2, 1.5), Vector3d(3.5, 1, 1.5)});
+  EXPECT_LT(past.swing, 0.01) << "what it does past the gap does not count";
+  EXPECT_LT(past.backtrack, 0.01);
 }
 
 // The planning map's frontier points (unknown cells next to free ones, at their centres) are told

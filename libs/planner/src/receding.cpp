@@ -1129,10 +1129,11 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason,
                 !early_pass);  // a failed early try keeps the approach: nothing to shrink
   }
+  // The plan's path, every 5 cm: what the checks below look at.
+  const std::vector<Eigen::Vector3d> path = traj::resample_by_length(out.result.traj, 0.05);
   // No loops, except on the way of a recovery.
   if ((out.recovery.empty() || early_pass) && opt_.max_turning_deg < 3600) {
-    const double turning =
-        traj::max_turning_within(traj::resample_by_length(out.result.traj, 0.05), opt_.loop_window_m);
+    const double turning = traj::max_turning_within(path, opt_.loop_window_m);
     if (turning > opt_.max_turning_deg * M_PI / 180.0) {
       ++loops_rejected_;
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "loop");
@@ -1145,16 +1146,16 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // back before the gap, gaps9814) is not committed; the next attempt, from further along, is.
   if (out.recovery == "pass" && gap_pass_ && (opt_.pass_swing_m > 0 || opt_.pass_backtrack_m > 0)) {
     const GapAxis& ax = gap_pass_->axis;
-    if (const double swing = axis_swing(out.result.traj, ax); opt_.pass_swing_m > 0 && swing > opt_.pass_swing_m) {
+    const AxisDeviation dev = axis_deviation(path, ax);
+    if (opt_.pass_swing_m > 0 && dev.swing > opt_.pass_swing_m) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "swing");
-      return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", swing,
+      return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", dev.swing,
                       " m farther off its axis than it starts, before the gap"),
                   !early_pass);
     }
-    if (const double back = axis_backtrack(out.result.traj, ax);
-        opt_.pass_backtrack_m > 0 && back > opt_.pass_backtrack_m) {
+    if (opt_.pass_backtrack_m > 0 && dev.backtrack > opt_.pass_backtrack_m) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "backtrack");
-      return fail(str("the plan through the gap at (", ax.center.transpose(), ") goes ", back,
+      return fail(str("the plan through the gap at (", ax.center.transpose(), ") goes ", dev.backtrack,
                       " m back along its axis before it (a wind-up)"),
                   !early_pass);
     }
@@ -1164,7 +1165,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // next scans show the way on.
   if (out.recovery.empty() && passed_gap_ && opt_.no_return_s > 0 &&
       ns_to_s(now - passed_gap_->since) < opt_.no_return_s) {
-    for (const Eigen::Vector3d& q : traj::resample_by_length(out.result.traj, 0.05))
+    for (const Eigen::Vector3d& q : path)
       if ((q - passed_gap_->axis.center).dot(passed_gap_->axis.normal) < -0.2)
         return fail(
             str("the plan flies back through the gap just passed at (", passed_gap_->axis.center.transpose(), ")"),
@@ -1176,7 +1177,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   if (out.recovery.empty() && goal_retreat_m_ > 0.3) {
     const Eigen::Vector3d wp = mission_.waypoints[waypoint_];
     double best = 1e300, rise = 0.0;
-    for (const Eigen::Vector3d& q : traj::resample_by_length(out.result.traj, 0.05)) {
+    for (const Eigen::Vector3d& q : path) {
       const double d = (wp - q).norm();
       best = std::min(best, d);
       rise = std::max(rise, d - best);
@@ -1349,31 +1350,22 @@ traj::State RecedingPlanner::vehicle_start(TimeNs t) const {
   return s;
 }
 
-double RecedingPlanner::axis_swing(const traj::Trajectory& t, const GapAxis& ax) {
-  if (t.empty()) return 0.0;
-  auto off_axis = [&](const Eigen::Vector3d& q) {
+RecedingPlanner::AxisDeviation RecedingPlanner::axis_deviation(const std::vector<Eigen::Vector3d>& path,
+                                                               const GapAxis& ax) {
+  AxisDeviation d;
+  if (path.empty()) return d;
+  auto off_axis = [&](const Eigen::Vector3d& e) { return (e - e.dot(ax.normal) * ax.normal).norm(); };
+  const double l0 = off_axis(path.front() - ax.center);
+  double farthest = -1e300;
+  for (const Eigen::Vector3d& q : path) {
     const Eigen::Vector3d e = q - ax.center;
-    return (e - e.dot(ax.normal) * ax.normal).norm();
-  };
-  const double l0 = off_axis(t.position(0));
-  double worst = l0;
-  for (const Eigen::Vector3d& q : traj::resample_by_length(t, 0.05)) {
-    if ((q - ax.center).dot(ax.normal) > -0.1) break;  // at the gap
-    worst = std::max(worst, off_axis(q));
-  }
-  return worst - l0;
-}
-
-double RecedingPlanner::axis_backtrack(const traj::Trajectory& t, const GapAxis& ax) {
-  if (t.empty()) return 0.0;
-  double best = -1e300, back = 0.0;
-  for (const Eigen::Vector3d& q : traj::resample_by_length(t, 0.05)) {
-    const double along = (q - ax.center).dot(ax.normal);
+    const double along = e.dot(ax.normal);
     if (along > -0.1) break;  // at the gap
-    best = std::max(best, along);
-    back = std::max(back, best - along);
+    farthest = std::max(farthest, along);
+    d.swing = std::max(d.swing, off_axis(e) - l0);
+    d.backtrack = std::max(d.backtrack, farthest - along);
   }
-  return back;
+  return d;
 }
 
 bool RecedingPlanner::frontier_like(const Eigen::Vector3d& p) const {

@@ -285,12 +285,14 @@ class RecedingPlanner {
   struct GapAxis {
     Eigen::Vector3d center, normal, standoff;
   };
-  /// How far the trajectory's path swings off the gap's axis before reaching the gap (until 0.1 m
-  /// before the wall's plane), beyond the offset it starts at [m] (pass_swing's measure).
-  static double axis_swing(const traj::Trajectory& t, const GapAxis& axis);
-  /// How far the path goes back along the gap's axis (away from the gap) before reaching it, from
-  /// the farthest it got [m] (pass_backtrack's measure: a wind-up before the gap).
-  static double axis_backtrack(const traj::Trajectory& t, const GapAxis& axis);
+  /// How a path (points in flight order, e.g. traj::resample_by_length) runs up to a gap, until
+  /// 0.1 m before the wall's plane: how far it swings off the gap's axis beyond the offset it starts
+  /// at (pass_swing's measure) and how far it goes back along the axis from the farthest it got
+  /// (pass_backtrack's: a wind-up) [m].
+  struct AxisDeviation {
+    double swing = 0.0, backtrack = 0.0;
+  };
+  static AxisDeviation axis_deviation(const std::vector<Eigen::Vector3d>& path, const GapAxis& axis);
   std::optional<GapAxis> gap_axis(const std::vector<Eigen::Vector3d>& path) const;
   /// The gap around `near` (a point in the opening, within ~0.1 m of the wall's slab) in a wall of
   /// unit normal `normal` (oriented towards the waypoint): its centre (the centroid of the inflated
