@@ -7,6 +7,7 @@
 #include <string>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/optim/optimizer.hpp"
 
@@ -46,8 +47,19 @@ struct HanOptions {
   optim::OptimOptions optim = han_optim_defaults();
 
   static optim::OptimOptions han_optim_defaults();
-  /// Keys: path_clearance [m], resample_step_cells, max_seed_length [m], next_seed_fraction,
-  /// box_half_extents [m], floor_ceiling, optim {OptimOptions keys}.
+
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("path_clearance", path_clearance_m, Range::Closed(0, 1), "m", "front-end path clearance; 0: h + verify margin");
+    f("resample_step_cells", resample_step_cells, Range::OpenClosed(0, 1), "", "path resampling step [cells]");
+    f("max_seed_length", max_seed_length_m, Range::OpenClosed(0, 100), "m", "longest corridor seed");
+    f("next_seed_fraction", next_seed_fraction, Range::OpenClosed(0, 1), "",
+      "where the next seed starts, along the part inside the corridor");
+    f("box_half_extents", box_half_extents_m, Range::OpenClosed(0, 100), "m", "local box of each corridor");
+    f("floor_ceiling", floor_ceiling, "floor and ceiling planes on every corridor");
+    f.group("optim", optim);
+  }
+  /// Keys: the field list above (absent keys keep their defaults), then validate().
   Status load(const ConfigNode& node);
   Status validate() const;
 };
@@ -80,8 +92,25 @@ struct LiuOptions {
   bool use_3d_fallback = true;    ///< When the 2D search fails: the full 3D lattice ...
   int max_expansions_3d = 20000;  ///< ... behind this node budget, [1, 1e8].
 
-  /// Keys: control, smooth_jerk, dt, u_max, u_max_z, levels, w, epsilon, goal_tolerance, goal_speed_tolerance,
-  /// max_closing, check_step, max_expansions_2d, use_3d_fallback, max_expansions_3d.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("control", control, {"jerk", "snap"}, "input of the primitives");
+    f("smooth_jerk", smooth_jerk, "return the chain jerk-continuous (degree-7 pieces)");
+    f("dt", dt_s, Range::OpenClosed(0, 2), "s", "duration of a primitive");
+    f("u_max", u_max, Range::OpenClosed(0, 10000), "", "largest input per horizontal axis");
+    f("u_max_z", u_max_z, Range::OpenClosed(0, 10000), "", "largest vertical input (3D)");
+    f("levels", levels, Range::Closed(1, 5), "", "input levels on each side of 0 per axis");
+    f("w", w, Range::OpenClosed(0, 1e9), "", "time weight of the edge cost");
+    f("epsilon", epsilon, Range::Closed(1, 10), "", "heuristic weight (weighted A*)");
+    f("goal_tolerance", goal_tolerance_m, Range::OpenClosed(0, 10), "m", "goal region radius");
+    f("goal_speed_tolerance", goal_speed_tolerance_mps, Range::OpenClosed(0, 30), "m/s", "goal region speed");
+    f("max_closing", max_closing_s, Range::OpenClosed(0, 60), "s", "longest closing piece to rest");
+    f("check_step", check_step_m, Range::OpenClosed(0, 1), "m", "collision/limit check step along a primitive");
+    f("max_expansions_2d", max_expansions_2d, Range::Closed(0, 1e8), "", "2D node budget; 0: none");
+    f("use_3d_fallback", use_3d_fallback, "the 3D lattice when the 2D search fails");
+    f("max_expansions_3d", max_expansions_3d, Range::Closed(1, 1e8), "", "3D node budget");
+  }
+  /// Keys: the field list above (absent keys keep their defaults), then validate().
   Status load(const ConfigNode& node);
   Status validate() const;
 };
