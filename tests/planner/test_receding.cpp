@@ -648,6 +648,97 @@ TEST(Receding, WithPassEarlyThePassIsPlannedFromTheWayToTheStandoff) {
   }
 }
 
+// A gap pass given up (here: the space behind the gap stays unknown, the LiDAR never looks through
+// it from the standoff) is not lined up with again — until gap_retry_after has passed: the map
+// around a gap changes, and a pass given up once (plans through that turned unsafe as its edges
+// were mapped, gaps10104: 25 s of exploring elsewhere) may go through later.
+TEST(Receding, AGivenUpGapIsLinedUpWithAgainAfterGapRetryAfter) {
+  for (const double retry : {0.0, 2.0}) {
+    RecedingOptions o = options();
+    o.gap_retry_after_s = retry;
+    GapAside g(o);
+    ASSERT_TRUE(g.lined_up()) << g.approach.reason;
+    // At rest at the standoff when the approach ends; the map stays the one seen from 0.7 m before
+    // the wall (nothing behind the gap on its axis is known).
+    TimeNs now = g.approach.start_time_ns + tn::s_to_ns(g.approach.traj.duration() + 0.1);
+    g.p->set_vehicle_state(at_rest(g.standoff), now);
+    bool gave_up = false;
+    RecedingOutcome out;
+    for (int i = 0; i < 40 && !gave_up; ++i, now += tn::s_to_ns(0.1)) {
+      ASSERT_TRUE(g.p->set_map(g.w.map.snapshot(), now).ok());
+      g.p->set_vehicle_state(at_rest(g.standoff), now);
+      if (g.p->due(now) == ReplanTrigger::kNone) continue;
+      out = g.p->step(now);
+      gave_up = out.reason != "looking through the gap";
+    }
+    ASSERT_TRUE(gave_up) << "waited 4 s: " << out.reason;
+    EXPECT_NE(out.recovery, "pass") << "nothing behind the gap is known";
+    // Right after, from where it started: not lined up with that gap.
+    auto lined_up_again = [&] {
+      const auto lg = g.p->local_goal(g.stuck, 15.0);
+      return lg.ok() && std::abs(lg->y() - 1.0) < 0.15 && std::abs(lg->z() - 1.5) < 0.15 && lg->x() < 4.9;
+    };
+    EXPECT_FALSE(lined_up_again());
+    // 2.5 s later (a step prunes what has expired): lined up with again only with gap_retry_after.
+    now += tn::s_to_ns(2.5);
+    ASSERT_TRUE(g.p->set_map(g.w.map.snapshot(), now).ok());
+    g.p->step(now);
+    EXPECT_EQ(lined_up_again(), retry > 0);
+  }
+}
+
+// max_path_stretch: a routine replan whose path is far longer than its way (here around through an
+// opening 1.9 m aside to a goal just behind the wall) is not committed while the committed plan is
+// safe and still being flown; the first plan, which has nothing to keep, is.
+TEST(Receding, AStretchedReplanIsNotCommittedWhileTheCommittedPlanFlies) {
+  for (const double stretch : {0.0, 1.0}) {
+    World w(0.6, 1.0);  // the opening at (y, z) = (1, 1.5)
+    const Vector3d start(4.0, -0.9, 1.5), goal(5.7, -0.9, 1.5);
+    // A block beside the goal keeps the body off it: the local goals are the admissible points
+    // near it, so the committed plan does not end at the waypoint and routine replans happen.
+    w.boxes.push_back({{5.6, -1.5, 0.0}, {5.8, -1.25, 3.0}});
+    w.observe_from(start, 2);
+    w.observe_from(Vector3d(7.0, -1.0, 1.5), 3);  // the space behind the wall is known
+    RecedingOptions o = options();
+    o.max_path_stretch = stretch;
+    o.gap_beyond_wall = false;
+    o.hold_through_gaps = false;  // replans also while the opening is ahead
+    o.max_plan_age_s = 0.25;
+    o.min_replan_period_s = 0.0;
+    auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+    ASSERT_TRUE(rp.ok()) << rp.status().message();
+    RecedingPlanner& p = **rp;
+    Mission m = mission(goal);
+    m.goal_radius_m = 0.05;  // the admissible goal beside it does not count as the waypoint
+    ASSERT_TRUE(p.set_mission(m).ok());
+    ASSERT_TRUE(p.set_map(w.map.snapshot(), 0).ok());
+    p.set_vehicle_state(at_rest(start), 0);
+    const RecedingOutcome first = p.step(0);
+    ASSERT_TRUE(first.ok) << first.reason;
+    ASSERT_FALSE(p.admissible_goal(goal));
+    ASSERT_LT((first.goal.p - goal).norm(), 0.8) << first.goal.p.transpose();
+    ASSERT_GT(first.goal.p.x(), 5.3) << "behind the wall: " << first.goal.p.transpose();
+    const std::vector<Vector3d> path = tn::traj::resample_by_length(first.traj, 0.05);
+    double length = 0;
+    for (std::size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+    ASSERT_GT(length, (first.goal.p - start).norm() + 2.0) << "the way lies through the opening";
+    // 0.3 s later, the vehicle on its plan, still before the wall: a routine replan (the plan's age).
+    const TimeNs now = first.start_time_ns + tn::s_to_ns(0.3);
+    p.set_vehicle_state(*p.committed_state(now), now);
+    ASSERT_LT(p.committed_state(now)->p.x(), 4.9);
+    ASSERT_EQ(p.due(now), ReplanTrigger::kAge);
+    const RecedingOutcome next = p.step(now);
+    ASSERT_TRUE(next.attempted) << next.reason;
+    if (stretch > 0) {
+      EXPECT_FALSE(next.ok);
+      EXPECT_NE(next.reason.find("the committed plan is kept"), std::string::npos) << next.reason;
+      EXPECT_TRUE(p.committed_state(now + tn::s_to_ns(0.5)).has_value()) << "still flying the first plan";
+    } else {
+      EXPECT_TRUE(next.ok) << next.reason;
+    }
+  }
+}
+
 // pass_swing's and pass_backtrack's measures: a path straight along the gap's axis neither swings
 // nor goes back; one that goes 1 m aside before the gap and back swings by about 1 m; one that goes
 // forward to 2.4 m, back to 1.8 m and then through goes back 0.6 m; what a path does past the gap

@@ -112,6 +112,10 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("pass_swing", pass_swing_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("pass_backtrack", pass_backtrack_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
+  TN_RETURN_IF_ERROR(n.get("gap_retry_after", gap_retry_after_s, Range::Closed(0, 600), "s"));
+  TN_RETURN_IF_ERROR(n.get("max_path_stretch", max_path_stretch, Range::Closed(0, 100), ""));
+  if (max_path_stretch != 0 && max_path_stretch < 1)
+    return Error(ErrorCode::kInvalidArgument, "max_path_stretch = ", max_path_stretch, " must be 0 (off) or >= 1");
   TN_RETURN_IF_ERROR(n.get("hold_through_gaps", hold_through_gaps));
   TN_RETURN_IF_ERROR(n.get("hold_past_gap", hold_past_gap_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("safe_stop", safe_stop));
@@ -693,7 +697,7 @@ Expected<Eigen::Vector3d> RecedingPlanner::local_goal(const Eigen::Vector3d& fro
         if (auto g = gap_axis_at(Eigen::Vector3d(q + 0.04 * fo.beyond_normal), fo.beyond_normal);
             g && (g->standoff - from).norm() >= opt_.min_goal_distance_m && (wp - g->center).norm() < dist + 3.0) {
           bool given_up = false;
-          for (const Eigen::Vector3d& c : given_up_gaps_) given_up = given_up || (c - g->center).norm() < 0.5;
+          for (const GivenUpGap& c : given_up_gaps_) given_up = given_up || (c.center - g->center).norm() < 0.5;
           if (given_up) break;
           goal_retreat_m_ = std::max(0.0, (wp - g->standoff).norm() - dist);
           beyond_gap_ = *g;
@@ -819,6 +823,8 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     return out;
   }
   const Stopwatch sw;
+  if (opt_.gap_retry_after_s > 0)
+    std::erase_if(given_up_gaps_, [&](const GivenUpGap& g) { return ns_to_s(now - g.since) > opt_.gap_retry_after_s; });
   out.attempted = true;
   out.plan_id = ++attempts_;
   mission_new_ = false;
@@ -982,10 +988,10 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       if (auto q = pass_goal()) goal = *q;
       if (goal) {
         out.recovery = "pass";
-        if (++gp.tries > 4) {
+        if (++gp.tries > 4 || gp.commits > 4) {
           log::info("receding: recovery gave up: ", gp.tries - 1, " plans through the gap at (",
-                    gp.axis.center.transpose(), ") failed");
-          if (given_up_gaps_.size() < 32) given_up_gaps_.push_back(gp.axis.center);
+                    gp.axis.center.transpose(), ") failed, ", gp.commits, " committed turned unsafe");
+          if (given_up_gaps_.size() < 32) given_up_gaps_.push_back(GivenUpGap{gp.axis.center, now});
           gap_pass_.reset();
           goal = Error(ErrorCode::kFailed, "no local goal");
           out.recovery.clear();
@@ -995,7 +1001,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       } else {
         log::info("receding: recovery gave up: the space behind the gap at (", gp.axis.center.transpose(),
                   ") stayed unknown");
-        if (given_up_gaps_.size() < 32) given_up_gaps_.push_back(gp.axis.center);
+        if (given_up_gaps_.size() < 32) given_up_gaps_.push_back(GivenUpGap{gp.axis.center, now});
         gap_pass_.reset();
       }
     }
@@ -1171,6 +1177,20 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
             str("the plan flies back through the gap just passed at (", passed_gap_->axis.center.transpose(), ")"),
             false);
   }
+  // Much longer than its way (a plan from behind a wall back through its gap and around to a goal
+  // beside the start, gaps10107): not committed while the committed plan is safe and still flying.
+  const bool routine = out.trigger == ReplanTrigger::kDistance || out.trigger == ReplanTrigger::kAge ||
+                       out.trigger == ReplanTrigger::kMap || out.trigger == ReplanTrigger::kRetry;
+  if (opt_.max_path_stretch >= 1 && routine && out.recovery.empty() && !unsafe_ && !from_vehicle &&
+      !committed_.empty() && !committed_finished(now) && path.size() > 1) {
+    double length = 0;
+    for (std::size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+    const double straight = (out.goal.p - out.start.p).norm();
+    if (length > opt_.max_path_stretch * straight + 2.0)
+      return fail(str("the plan's path is ", length, " m long for ", straight,
+                      " m from its start to its goal: the committed plan is kept"),
+                  false);
+  }
   // A plan that first moves away from the waypoint by more than 0.5 m along a way the known free
   // space demands (around a wall to a gap far aside, back into the cone the LiDAR saw): a detour,
   // logged and reported as a recovery. One that moves away without such a need is not labelled.
@@ -1223,6 +1243,12 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
               ") from the way to its standoff (try ", gap_pass_->early_tries, ")");
     gap_pass_->stage = 1;
     gap_pass_->stage_since = now;
+  }
+  if (out.recovery == "pass" && gap_pass_ && !early_pass) {
+    // A committed plan through is no failed try (it may still turn unsafe as the gap's edges are
+    // mapped; then the next one is planned in the better map): counted apart.
+    gap_pass_->tries = std::max(0, gap_pass_->tries - 1);
+    ++gap_pass_->commits;
   }
   commit(out, now);
   if (out.recovery == "explore" || out.recovery == "back_off") {

@@ -138,6 +138,15 @@ struct RecedingOptions {
   /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
   /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
   double no_return_s = 0.0;
+  /// A gap whose pass was given up is lined up with again after this long (the map around it has
+  /// changed since: a plan through that turned unsafe as the gap's edges were mapped is no proof
+  /// that the gap is impassable) [s], [0, 600]; 0 = never.
+  double gap_retry_after_s = 0.0;
+  /// While the committed plan is safe and not finished, a new plan (not a recovery) whose path is
+  /// longer than this many times the straight distance from its start to its goal, plus 2 m, is
+  /// not committed (it went back through the wall just passed to reach a goal beside it,
+  /// gaps10107); the committed plan is kept. [1, 100]; 0 = off.
+  double max_path_stretch = 0.0;
   /// While the committed plan still has a narrow place ahead, no distance / age replans (unsafe,
   /// waypoint and mission replans still happen). Off by default.
   bool hold_through_gaps = false;
@@ -194,8 +203,9 @@ struct RecedingOptions {
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
   /// arrival_radius [m], arrival_speed [m/s],
-  /// pass_early, pass_swing [m], pass_backtrack [m], no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop,
-  /// off_plan [m], off_plan_velocity [m/s], stop_speed [m/s], frontier_points, verify_cell_margin.
+  /// pass_early, pass_swing [m], gap_retry_after [s], max_path_stretch,, pass_backtrack [m], no_return [s],
+  /// hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed [m/s],
+  /// frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
@@ -399,12 +409,17 @@ class RecedingPlanner {
     TimeNs stage_since = 0;
     int early_tries = 0;  // pass_early attempts from the way to the standoff
     TimeNs early_at = 0;  // the last one
+    int commits = 0;      // plans through committed (each then turned unsafe, or it would be through)
   };
   std::optional<GapPass> gap_pass_;
   // The gap local_goal lined up with past a blocking wall (gap_beyond_wall), for step() to commit to
   // as a gap pass; and the gaps whose pass was given up (not lined up with again).
   mutable std::optional<GapAxis> beyond_gap_;
-  std::vector<Eigen::Vector3d> given_up_gaps_;
+  struct GivenUpGap {
+    Eigen::Vector3d center;
+    TimeNs since = 0;
+  };
+  std::vector<GivenUpGap> given_up_gaps_;
   struct PassedGap {
     GapAxis axis;
     TimeNs since = 0;
