@@ -36,6 +36,7 @@ receding:
   pass_swing: 0.6        # [m] a pass plan swinging off the gap axis (before the gap) by more than this beyond its start is not committed
   pass_backtrack: 0.3    # [m] ... or going back along the axis before the gap by more than this (a wind-up)
   no_return: 3.0         # [s] after a gap pass, no plan (other than a recovery) back through that gap
+  look_through: 3.0      # [s] at a gap pass's standoff, wait this long for a goal behind the gap to be known
   gap_retry_after: 5.0   # [s] a gap whose pass was given up is lined up with again after this long (0 = never)
   max_path_stretch: 2.5  # a new plan whose path is longer than this x its straight distance + 2 m is not committed while the committed plan is safe (0 = off)
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...

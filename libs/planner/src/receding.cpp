@@ -112,6 +112,7 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("pass_swing", pass_swing_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("pass_backtrack", pass_backtrack_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
+  TN_RETURN_IF_ERROR(n.get("look_through", look_through_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("gap_retry_after", gap_retry_after_s, Range::Closed(0, 600), "s"));
   TN_RETURN_IF_ERROR(n.get("max_path_stretch", max_path_stretch, Range::Closed(0, 100), ""));
   if (max_path_stretch != 0 && max_path_stretch < 1)
@@ -988,6 +989,9 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       if (auto q = pass_goal()) goal = *q;
       if (goal) {
         out.recovery = "pass";
+        if (const double looked = ns_to_s(now - gp.stage_since); gp.tries == 0 && looked > 0.2)
+          log::info("receding: looked through the gap at (", gp.axis.center.transpose(), ") for ", looked,
+                    " s before a goal behind it was known");
         if (++gp.tries > 4 || gp.commits > 4) {
           log::info("receding: recovery gave up: ", gp.tries - 1, " plans through the gap at (",
                     gp.axis.center.transpose(), ") failed, ", gp.commits, " committed turned unsafe");
@@ -996,7 +1000,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
           goal = Error(ErrorCode::kFailed, "no local goal");
           out.recovery.clear();
         }
-      } else if (ns_to_s(now - gp.stage_since) < 3.0) {
+      } else if (ns_to_s(now - gp.stage_since) < opt_.look_through_s) {
         return skip("looking through the gap");  // until the space behind it on the axis is known
       } else {
         log::info("receding: recovery gave up: the space behind the gap at (", gp.axis.center.transpose(),
@@ -1169,8 +1173,10 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // Right after a gap pass, no plan back through that gap (the space behind the wall is still being
   // mapped: a plan around through the front and the same gap again flew 5 s more, gaps9700); the
   // next scans show the way on.
-  if (out.recovery.empty() && passed_gap_ && opt_.no_return_s > 0 &&
-      ns_to_s(now - passed_gap_->since) < opt_.no_return_s) {
+  // The line-up on the next gap's axis (recovery "approach") included: one from just behind a wall
+  // went back through its gap and around (gaps10002), and its verified stop 5 m back through it.
+  const bool onward = out.recovery.empty() || out.recovery == "approach";
+  if (onward && passed_gap_ && opt_.no_return_s > 0 && ns_to_s(now - passed_gap_->since) < opt_.no_return_s) {
     for (const Eigen::Vector3d& q : path)
       if ((q - passed_gap_->axis.center).dot(passed_gap_->axis.normal) < -0.2)
         return fail(
@@ -1181,8 +1187,8 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // beside the start, gaps10107): not committed while the committed plan is safe and still flying.
   const bool routine = out.trigger == ReplanTrigger::kDistance || out.trigger == ReplanTrigger::kAge ||
                        out.trigger == ReplanTrigger::kMap || out.trigger == ReplanTrigger::kRetry;
-  if (opt_.max_path_stretch >= 1 && routine && out.recovery.empty() && !unsafe_ && !from_vehicle &&
-      !committed_.empty() && !committed_finished(now) && path.size() > 1) {
+  if (opt_.max_path_stretch >= 1 && routine && onward && !unsafe_ && !from_vehicle && !committed_.empty() &&
+      !committed_finished(now) && path.size() > 1) {
     double length = 0;
     for (std::size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
     const double straight = (out.goal.p - out.start.p).norm();

@@ -138,6 +138,9 @@ struct RecedingOptions {
   /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
   /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
   double no_return_s = 0.0;
+  /// At a gap pass's standoff, at rest, wait this long for a goal behind the gap on its axis to
+  /// become known (the LiDAR looking through it) before the pass is given up [s], [0, 60].
+  double look_through_s = 3.0;
   /// A gap whose pass was given up is lined up with again after this long (the map around it has
   /// changed since: a plan through that turned unsafe as the gap's edges were mapped is no proof
   /// that the gap is impassable) [s], [0, 600]; 0 = never.
@@ -203,9 +206,9 @@ struct RecedingOptions {
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
   /// arrival_radius [m], arrival_speed [m/s],
-  /// pass_early, pass_swing [m], gap_retry_after [s], max_path_stretch,, pass_backtrack [m], no_return [s],
-  /// hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed [m/s],
-  /// frontier_points, verify_cell_margin.
+  /// pass_early, pass_swing [m], look_through [s], gap_retry_after [s], max_path_stretch,, pass_backtrack [m],
+  /// no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed
+  /// [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
 };
 
