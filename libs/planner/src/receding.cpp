@@ -1154,16 +1154,22 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
   // A gap pass flies along the gap's axis: a plan through it that first swings off the axis by more
   // than pass_swing_m beyond where it starts (a wind-up the optimiser settled in: 1.7 m sideways and
   // back before the gap, gaps9814) is not committed; the next attempt, from further along, is.
-  if (out.recovery == "pass" && gap_pass_ && (opt_.pass_swing_m > 0 || opt_.pass_backtrack_m > 0)) {
+  // Not for ever: after two such plans from the standoff, the next is taken (a steeply tilted gap
+  // near a side wall may need the swing: 25 s shuttling between its standoff and its wall, gaps10054).
+  if (out.recovery == "pass" && gap_pass_ && (opt_.pass_swing_m > 0 || opt_.pass_backtrack_m > 0) &&
+      (early_pass || gap_pass_->shape_rejects < 2)) {
     const GapAxis& ax = gap_pass_->axis;
     const AxisDeviation dev = axis_deviation(path, ax);
-    if (opt_.pass_swing_m > 0 && dev.swing > opt_.pass_swing_m) {
+    const bool swings = opt_.pass_swing_m > 0 && dev.swing > opt_.pass_swing_m;
+    const bool backs = opt_.pass_backtrack_m > 0 && dev.backtrack > opt_.pass_backtrack_m;
+    if ((swings || backs) && !early_pass) ++gap_pass_->shape_rejects;
+    if (swings) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "swing");
       return fail(str("the plan through the gap at (", ax.center.transpose(), ") swings ", dev.swing,
                       " m farther off its axis than it starts, before the gap"),
                   !early_pass);
     }
-    if (opt_.pass_backtrack_m > 0 && dev.backtrack > opt_.pass_backtrack_m) {
+    if (backs) {
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "backtrack");
       return fail(str("the plan through the gap at (", ax.center.transpose(), ") goes ", dev.backtrack,
                       " m back along its axis before it (a wind-up)"),

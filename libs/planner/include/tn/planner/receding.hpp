@@ -132,6 +132,7 @@ struct RecedingOptions {
   bool pass_early = false;
   /// A gap pass's plan whose path swings off the gap's axis, before the gap, by more than this
   /// beyond the start's own offset is not committed (a wind-up detour) [m], [0, 10]; 0 = off.
+  /// After two such plans (or backtracking ones) from the standoff, the next one is taken.
   double pass_swing_m = 0.0;
   /// ... or that goes back along the axis, before the gap, by more than this [m], [0, 10]; 0 = off.
   double pass_backtrack_m = 0.0;
@@ -410,9 +411,10 @@ class RecedingPlanner {
     int stage = 0;
     int tries = 0;
     TimeNs stage_since = 0;
-    int early_tries = 0;  // pass_early attempts from the way to the standoff
-    TimeNs early_at = 0;  // the last one
-    int commits = 0;      // plans through committed (each then turned unsafe, or it would be through)
+    int early_tries = 0;    // pass_early attempts from the way to the standoff
+    TimeNs early_at = 0;    // the last one
+    int commits = 0;        // plans through committed (each then turned unsafe, or it would be through)
+    int shape_rejects = 0;  // plans through not committed for pass_swing / pass_backtrack (not early)
   };
   std::optional<GapPass> gap_pass_;
   // The gap local_goal lined up with past a blocking wall (gap_beyond_wall), for step() to commit to
