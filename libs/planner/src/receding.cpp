@@ -956,7 +956,11 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     } else if (gp.stage == 0) {
       // There (at rest; with pass_on_arrival already on the last arrival_radius below
       // arrival_speed, coming to it along the axis: the pass starts without the stop).
-      const bool arriving = opt_.pass_on_arrival && out.start.v.norm() < opt_.arrival_speed_mps;
+      // Arriving means flying the approach to this standoff: a vehicle at rest elsewhere within the
+      // arrival radius (where a failed plan left it, 0.4 m below the standoff in the demo) looked
+      // through the gap from there, saw too little behind it and gave the pass up, three times.
+      const bool arriving = opt_.pass_on_arrival && out.start.v.norm() < opt_.arrival_speed_mps &&
+                            !committed_.empty() && (committed_goal_ - gp.axis.standoff).norm() < 1e-6;
       const double there = arriving ? std::max(0.3, opt_.arrival_radius_m) : 0.3;
       if ((out.start.p - gp.axis.standoff).norm() < there && (resting || arriving)) {
         gp.stage = 1;
