@@ -1199,8 +1199,7 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
                        out.trigger == ReplanTrigger::kMap || out.trigger == ReplanTrigger::kRetry;
   if (opt_.max_path_stretch >= 1 && routine && onward && !unsafe_ && !from_vehicle && !committed_.empty() &&
       !committed_finished(now) && path.size() > 1) {
-    double length = 0;
-    for (std::size_t i = 1; i < path.size(); ++i) length += (path[i] - path[i - 1]).norm();
+    const double length = traj::polyline_length(path);
     const double straight = (out.goal.p - out.start.p).norm();
     if (length > opt_.max_path_stretch * straight + 2.0)
       return fail(str("the plan's path is ", length, " m long for ", straight,

@@ -207,7 +207,7 @@ struct RecedingOptions {
   /// goal_step, goal_search_radius, goal_clearance, min_goal_distance, window_margin, standoff, goal_lattice_step,
   /// retreat [m], retreat_after, approach [m], early_line_up, gap_beyond_wall, gap_before_goal, pass_on_arrival,
   /// arrival_radius [m], arrival_speed [m/s],
-  /// pass_early, pass_swing [m], look_through [s], gap_retry_after [s], max_path_stretch,, pass_backtrack [m],
+  /// pass_early, pass_swing [m], look_through [s], gap_retry_after [s], max_path_stretch, pass_backtrack [m],
   /// no_return [s], hold_through_gaps, hold_past_gap [m], safe_stop, off_plan [m], off_plan_velocity [m/s], stop_speed
   /// [m/s], frontier_points, verify_cell_margin.
   Status load(const ConfigNode& node);
