@@ -35,12 +35,15 @@ receding:
   pass_early: true       # on the way to that standoff, plan through from the moving state once a goal behind the gap on its axis is admissible
   pass_swing: 0.6        # [m] a pass plan swinging off the gap axis (before the gap) by more than this beyond its start is not committed
   pass_backtrack: 0.3    # [m] ... or going back along the axis before the gap by more than this (a wind-up)
+  pass_tube_radius: 0.5  # [m] the plan through may sweep unknown space this near the gap's axis behind its wall (its centre stays in known space; 0 = off)
+  pass_tube_length: 1.5  # [m] ... up to this far behind the wall
   no_return: 3.0         # [s] after a gap pass, no plan (other than a recovery) back through that gap
   look_through: 3.0      # [s] at a gap pass's standoff, wait this long for a goal behind the gap to be known
   gap_retry_after: 5.0   # [s] a gap whose pass was given up is lined up with again after this long (0 = never)
   max_path_stretch: 2.5  # a new plan whose path is longer than this x its straight distance + 2 m is not committed while the committed plan is safe (0 = off)
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...
   hold_past_gap: 0.6     # [m] ... until this far past its last SE(3) instant where the body sphere does not fit (0: the last SE(3) piece's end)
+  unsafe_tolerance: 0.015 # [m] the committed plan turns unsafe in a new map only within the verifier's margin minus this of a point
   safe_stop: true        # committed plan unsafe in a new map and the replan failed: publish a verified stop instead
   off_plan: 0.5          # [m] vehicle this far from its committed plan (failsafe brake, guard stop): replan from it
   off_plan_velocity: 0.0 # [m/s] ... or this far from the plan's velocity (0 = off: a join after a restart is 1 m/s off by design)

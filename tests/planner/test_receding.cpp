@@ -37,8 +37,8 @@ struct Box {
 
 /// Corridor x ∈ [-2, 14], y ∈ [-1.5, 1.5], z ∈ [0, 3] (walls 0.1 m thick), crossed at x = 5 by a
 /// wall with a square opening of side `opening` centred at (y, z) = (yc, 1.5).
-std::vector<Box> corridor(double opening, double yc = 0.0) {
-  const double t = 0.1, o = opening / 2;
+std::vector<Box> corridor(double opening, double yc = 0.0, double opening_height = 0.0) {
+  const double t = 0.1, o = opening / 2, oz = opening_height > 0 ? opening_height / 2 : o;
   std::vector<Box> b = {
       {{-2.1, -1.6, -0.1}, {14.1, 1.6, 0.0}},  // floor
       {{-2.1, -1.6, 3.0}, {14.1, 1.6, 3.1}},   // ceiling
@@ -48,10 +48,48 @@ std::vector<Box> corridor(double opening, double yc = 0.0) {
       {{14.0, -1.5, 0.0}, {14.1, 1.5, 3.0}},   // front
   };
   const double x0 = 5.0, x1 = 5.0 + t;
-  b.push_back({{x0, -1.5, 0.0}, {x1, yc - o, 3.0}});        // wall right of the opening
-  b.push_back({{x0, yc + o, 0.0}, {x1, 1.5, 3.0}});         // left of it
-  b.push_back({{x0, yc - o, 0.0}, {x1, yc + o, 1.5 - o}});  // below
-  b.push_back({{x0, yc - o, 1.5 + o}, {x1, yc + o, 3.0}});  // above
+  b.push_back({{x0, -1.5, 0.0}, {x1, yc - o, 3.0}});         // wall right of the opening
+  b.push_back({{x0, yc + o, 0.0}, {x1, 1.5, 3.0}});          // left of it
+  b.push_back({{x0, yc - o, 0.0}, {x1, yc + o, 1.5 - oz}});  // below
+  b.push_back({{x0, yc - o, 1.5 + oz}, {x1, yc + o, 3.0}});  // above
+  return b;
+}
+
+/// The same corridor, its wall at x = 5 holding a rectangular slot `width` × `length` centred at
+/// (y, z) = (yc, 1.5) whose long side is tilted by `tilt_deg` from the horizontal: a staircase of
+/// 2.5 cm strips within 0.6 m of the centre, whole boxes beyond.
+std::vector<Box> corridor_tilted_slot(double yc, double width, double length, double tilt_deg) {
+  std::vector<Box> b = corridor(0.0, yc);
+  b.resize(6);  // floor, ceiling, sides, ends
+  const double x0 = 5.0, x1 = 5.1, zc = 1.5, e = 0.6, dy = 0.025;
+  const double c = std::cos(tilt_deg * M_PI / 180.0), s = std::sin(tilt_deg * M_PI / 180.0);
+  b.push_back({{x0, -1.5, 0.0}, {x1, yc - e, 3.0}});
+  b.push_back({{x0, yc + e, 0.0}, {x1, 1.5, 3.0}});
+  b.push_back({{x0, yc - e, 0.0}, {x1, yc + e, zc - e}});
+  b.push_back({{x0, yc - e, zc + e}, {x1, yc + e, 3.0}});
+  for (double y = yc - e; y < yc + e - 1e-9; y += dy) {
+    // The slot's z-interval on the strip's centre line: |u·d| <= length/2 and |s·d| <= width/2 with
+    // d = (y - yc, z - zc), u = (c, s), s-axis = (-s, c).
+    const double w = y + dy / 2 - yc;
+    double lo = -1e9, hi = 1e9;
+    auto clip = [&](double k, double off, double half) {  // |off + k z'| <= half
+      if (std::abs(k) < 1e-12) {
+        if (std::abs(off) > half) lo = 1, hi = 0;
+        return;
+      }
+      double a = (-half - off) / k, bb = (half - off) / k;
+      if (a > bb) std::swap(a, bb);
+      lo = std::max(lo, a), hi = std::min(hi, bb);
+    };
+    clip(s, w * c, length / 2);
+    clip(c, -w * s, width / 2);
+    if (lo >= hi) {
+      b.push_back({{x0, y, zc - e}, {x1, y + dy, zc + e}});
+      continue;
+    }
+    b.push_back({{x0, y, zc - e}, {x1, y + dy, zc + std::max(-e, lo)}});
+    b.push_back({{x0, y, zc + std::min(e, hi)}, {x1, y + dy, zc + e}});
+  }
   return b;
 }
 
@@ -105,7 +143,9 @@ struct World {
     return o;
   }());
 
-  explicit World(double opening = 1.4, double yc = 0.0) : boxes(corridor(opening, yc)) {
+  explicit World(double opening = 1.4, double yc = 0.0, double opening_height = 0.0)
+      : World(corridor(opening, yc, opening_height)) {}
+  explicit World(std::vector<Box> b, bool observe_start = true) : boxes(std::move(b)) {
     auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
     EXPECT_TRUE(v.ok()) << v.status().message();
     if (v) vehicle = *v;
@@ -116,7 +156,7 @@ struct World {
     planner.search.mode = tn::search::SearchMode::kInterleaved;
     auto moved = map.slide_to(Vector3d(5.5, 0, 1.5));
     EXPECT_TRUE(moved.ok());
-    observe_from(Vector3d(1, 0, 1.5), 1);
+    if (observe_start) observe_from(Vector3d(1, 0, 1.5), 1);
   }
   void observe_from(const Vector3d& origin, std::uint32_t seed) {
     for (int k = 0; k < 4; ++k) scan(map, boxes, origin, 150000, seed * 10 + k, tn::s_to_ns(k * 0.1));
@@ -528,13 +568,15 @@ TEST(Receding, AWallWhoseGapLiesFarAsideLeadsToTheStandoffOnThatGapsAxis) {
 // replan_at(now): the vehicle is where the approach plan has it at `now`, the LiDAR has looked
 // through the gap from the standoff, and the planner steps again.
 struct GapAside {
-  World w{0.4, 1.0};  // the opening at (y, z) = (1, 1.5)
+  World w;  // the opening at (y, z) = (1, 1.5)
   const Vector3d stuck{4.3, -1.0, 1.5};
   std::unique_ptr<RecedingPlanner> p;
   RecedingOutcome approach;
   Vector3d standoff = Vector3d::Zero();
 
-  explicit GapAside(RecedingOptions o) {
+  explicit GapAside(RecedingOptions o, double width = 0.4, double height = 0.0)
+      : GapAside(o, corridor(width, 1.0, height)) {}
+  GapAside(RecedingOptions o, std::vector<Box> boxes) : w(std::move(boxes)) {
     w.observe_from(stuck, 2);
     o.approach_m = 1.5;
     o.gap_beyond_wall = true;
@@ -685,6 +727,101 @@ TEST(Receding, AGivenUpGapIsLinedUpWithAgainAfterGapRetryAfter) {
     g.p->step(now);
     EXPECT_EQ(lined_up_again(), retry > 0);
   }
+}
+
+// carve_pass_tube: of a map seen from before a slot, the frontier points (unknown space's boundary)
+// near the slot's axis behind the wall are left out, surface points and everything outside the tube
+// stay; trajectory_enters_cells tells a centre line through the cone the LiDAR saw from one through
+// the unknown space beside it.
+TEST(PassTube, LeavesOutOnlyTheFrontierNearTheAxisBehindTheWall) {
+  World w(corridor_tilted_slot(1.0, 0.38, 0.72, 55.0), false);
+  const Vector3d standoff(3.6, 1.0, 1.5), center(5.05, 1.0, 1.5), normal(1, 0, 0);
+  w.observe_from(standoff, 3);
+  RecedingOptions o = options();
+  auto maps = tn::planner::planning_map(w.map.snapshot(), w.vehicle, w.planner, o);
+  ASSERT_TRUE(maps.ok()) << maps.status().message();
+  ASSERT_TRUE(maps->frontier_at_centres);
+  const double radius = 0.5, length = 1.5, h = maps->hrm_raw.resolution();
+  std::vector<Eigen::Vector3i> cells;
+  auto carved = tn::planner::carve_pass_tube(*maps, center, normal, radius, length, w.vehicle, w.planner.map, &cells);
+  ASSERT_TRUE(carved.ok()) << carved.status().message();
+  auto in_tube = [&](const Vector3d& p) {
+    const Vector3d e = p - center;
+    const double along = e.dot(normal);
+    return along > 0.07 && along < length && (e - along * normal).norm() < radius;
+  };
+  auto at_centre = [&](const Vector3d& p) {
+    return ((p / h).array() - (p / h).array().floor() - 0.5).abs().maxCoeff() < 1e-6;
+  };
+  std::size_t tube_frontier = 0, kept_expected = 0;
+  for (const Vector3d& p : maps->points.points()) {
+    if (in_tube(p) && at_centre(p))
+      ++tube_frontier;
+    else
+      ++kept_expected;
+  }
+  ASSERT_GT(tube_frontier, 20u) << "the space behind the slot is seen only through it";
+  EXPECT_EQ(cells.size(), tube_frontier);
+  EXPECT_EQ(carved->points.points().size(), kept_expected);
+  for (const Vector3d& p : carved->points.points()) EXPECT_FALSE(in_tube(p) && at_centre(p)) << p.transpose();
+  EXPECT_TRUE(carved->frontier_at_centres);
+  EXPECT_LT(carved->hrm_raw.count_occupied(), maps->hrm_raw.count_occupied());
+  // Centre lines 1.2 m behind the wall: on the axis (in the cone seen through the slot) and 0.4 m
+  // beside it, across the slot's short side (unknown there).
+  const double v = 2.0;
+  auto line = [&](const Vector3d& offset) {  // constant speed v from the standoff to 1.2 m behind the wall
+    const Vector3d a = standoff + offset, b = center + Vector3d(1.2, 0, 0) + offset;
+    tn::traj::Piece piece;
+    piece.duration = (b - a).norm() / v;
+    piece.coeffs.col(0) = a;
+    piece.coeffs.col(1) = (b - a) / piece.duration;
+    return tn::traj::Trajectory({piece});
+  };
+  EXPECT_FALSE(tn::planner::trajectory_enters_cells(line(Vector3d::Zero()), carved->hrm_raw, cells, v));
+  const Vector3d across(0, std::sin(55.0 * M_PI / 180.0), -std::cos(55.0 * M_PI / 180.0));
+  EXPECT_TRUE(tn::planner::trajectory_enters_cells(line(0.4 * across), carved->hrm_raw, cells, v));
+  // No frontier (a map built from a cloud): nothing to leave out.
+  std::vector<Eigen::Vector3i> none;
+  tn::map::DualMap plain = *maps;
+  plain.frontier_at_centres = false;
+  auto same = tn::planner::carve_pass_tube(plain, center, normal, radius, length, w.vehicle, w.planner.map, &none);
+  ASSERT_TRUE(same.ok());
+  EXPECT_TRUE(none.empty());
+  EXPECT_EQ(same->points.points().size(), maps->points.points().size());
+}
+
+// pass_tube_radius in the receding planner: at rest at the standoff of a tilted slot, the plan
+// through is planned, its centre stays in known cells and it ends at rest in known free space; the
+// next map (carved the same way for the committed plan's check) finds it safe.
+TEST(Receding, WithAPassTubeThePlanThroughKeepsItsCentreInKnownSpaceAndStaysSafe) {
+  RecedingOptions o = options();
+  o.pass_tube_radius_m = 0.5;
+  o.pass_tube_length_m = 1.5;
+  GapAside g(o, corridor_tilted_slot(1.0, 0.38, 0.72, 55.0));
+  ASSERT_TRUE(g.lined_up()) << g.approach.reason;
+  TimeNs now = g.approach.start_time_ns + tn::s_to_ns(g.approach.traj.duration() + 0.1);
+  // A map seen from the standoff only: behind the wall, what the LiDAR sees through the slot.
+  World seen(g.w.boxes, false);
+  seen.observe_from(g.standoff, 3);
+  RecedingOutcome out;
+  for (int i = 0; i < 20 && !(out.ok && out.recovery == "pass"); ++i, now += tn::s_to_ns(0.1)) {
+    ASSERT_TRUE(g.p->set_map(seen.map.snapshot(), now).ok());
+    g.p->set_vehicle_state(at_rest(g.standoff), now);
+    if (g.p->due(now) == ReplanTrigger::kNone) continue;
+    out = g.p->step(now);
+  }
+  ASSERT_TRUE(out.ok && out.recovery == "pass") << out.reason << " / " << out.result.reason;
+  const auto snap = seen.map.snapshot();
+  expect_ends_at_rest_in_known_free(out.traj, snap, g.w.vehicle.radius_m);
+  for (double s = 0; s <= out.traj.duration(); s += 0.005) {
+    const Vector3d c = out.traj.position(s);
+    const auto st = snap.state(((c - snap.origin) / snap.resolution_m).array().floor().cast<int>().eval());
+    ASSERT_EQ(st, tn::map::CellState::kFree) << "centre at " << c.transpose() << ", t " << s;
+  }
+  now += tn::s_to_ns(0.1);
+  g.p->set_vehicle_state(*g.p->committed_state(now), now);
+  ASSERT_TRUE(g.p->set_map(seen.map.snapshot(), now).ok());
+  EXPECT_FALSE(g.p->committed_unsafe()) << g.p->unsafe_reason();
 }
 
 // max_path_stretch: a routine replan whose path is far longer than its way (here around through an

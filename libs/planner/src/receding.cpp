@@ -111,6 +111,9 @@ Status RecedingOptions::load(const ConfigNode& n) {
   TN_RETURN_IF_ERROR(n.get("pass_early", pass_early));
   TN_RETURN_IF_ERROR(n.get("pass_swing", pass_swing_m, Range::Closed(0, 10), "m"));
   TN_RETURN_IF_ERROR(n.get("pass_backtrack", pass_backtrack_m, Range::Closed(0, 10), "m"));
+  TN_RETURN_IF_ERROR(n.get("pass_tube_radius", pass_tube_radius_m, Range::Closed(0, 2), "m"));
+  TN_RETURN_IF_ERROR(n.get("pass_tube_length", pass_tube_length_m, Range::Closed(0, 5), "m"));
+  TN_RETURN_IF_ERROR(n.get("unsafe_tolerance", unsafe_tolerance_m, Range::Closed(0, 0.1), "m"));
   TN_RETURN_IF_ERROR(n.get("no_return", no_return_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("look_through", look_through_s, Range::Closed(0, 60), "s"));
   TN_RETURN_IF_ERROR(n.get("gap_retry_after", gap_retry_after_s, Range::Closed(0, 600), "s"));
@@ -350,6 +353,19 @@ void RecedingPlanner::set_map(map::DualMap maps, TimeNs now) {
   if (maps_) replaced_maps_ = std::move(maps_);
   maps_ = std::move(maps);
   map_new_ = true;
+  if (tube_) {
+    // The committed plan through a pass tube is checked in the new map carved along the same tube,
+    // until the vehicle is past the tube's end.
+    const double behind = have_state_ ? (vehicle_state_.p - tube_->axis.center).dot(tube_->axis.normal) : 0.0;
+    auto t = behind > opt_.pass_tube_length_m + 0.3 ? Expected<PassTube>(Error(ErrorCode::kFailed, "past"))
+                                                    : carve_tube(*maps_, tube_->axis);
+    if (t) {
+      t->plan_id = tube_->plan_id;
+      tube_ = std::move(*t);
+    } else {
+      tube_.reset();
+    }
+  }
   check_committed(now);
 }
 
@@ -365,18 +381,20 @@ void RecedingPlanner::check_committed(TimeNs now) {
   const Stopwatch sw;
   const double t0 = ns_to_s(now - committed_start_ns_);
   const traj::Trajectory tail = trajectory_tail(committed_, t0);
+  const map::PointIndex& points = tube_ ? tube_->maps.points : maps_->points;
   verify::VerifierOptions vo = planner_opt_.verify;
   vo.check_limits = false;  // verified at planning time; only the geometry can change with the map
+  vo.safety_margin_m = std::max(0.0, vo.safety_margin_m - opt_.unsafe_tolerance_m);
   vo.stop_at_first_violation = true;
   if (tail.empty()) {
     // Finished: the vehicle rests at the end point; is that still clear?
     const Eigen::Vector3d end = committed_.position(committed_.duration());
-    if (maps_->points.any_within(end, plan_vehicle_.radius_m + vo.safety_margin_m)) {
+    if (points.any_within(end, plan_vehicle_.radius_m + vo.safety_margin_m)) {
       unsafe_ = true;
       unsafe_reason_ = str("the committed plan's end point (", end.transpose(), ") is no longer clear");
     }
   } else {
-    const verify::VerifyReport rep = verify::verify(tail, maps_->points, plan_vehicle_, vo);
+    const verify::VerifyReport rep = verify::verify(tail, points, plan_vehicle_, vo);
     if (!rep.ok) {
       unsafe_ = true;
       unsafe_reason_ = str("committed plan ", committed_id_, " unsafe in the new map: ", rep.summary());
@@ -394,6 +412,7 @@ void RecedingPlanner::set_vehicle_state(const traj::State& state, TimeNs stamp) 
 
 void RecedingPlanner::set_committed(traj::Trajectory traj, TimeNs start_time_ns, std::uint64_t plan_id) {
   committed_ = std::move(traj);
+  tube_.reset();
   committed_start_ns_ = start_time_ns;
   update_se3_end();  // an adopted plan through a gap is held through it like one of ours
   committed_id_ = plan_id;
@@ -1109,7 +1128,19 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     failed_ = false;
     return out;
   }
-  out.result = planner_->plan(*maps_, out.start, out.goal);
+  // The plan through a gap pass's gap: in the map with its pass tube (pass_tube_radius).
+  attempt_tube_.reset();
+  const map::DualMap* plan_maps = &*maps_;
+  if (out.recovery == "pass" && gap_pass_ && opt_.pass_tube_radius_m > 0 && maps_->frontier_at_centres) {
+    auto tube = carve_tube(*maps_, gap_pass_->axis);
+    if (!tube) log::warn("receding: ", tube.status().message());
+    if (tube && !tube->cells.empty()) {
+      tube->plan_id = out.plan_id;
+      attempt_tube_ = std::move(*tube);
+      plan_maps = &attempt_tube_->maps;
+    }
+  }
+  out.result = planner_->plan(*plan_maps, out.start, out.goal);
   if (!out.result.ok) {
     dump_failure(*maps_, out.start, out.goal.p, out.plan_id, out.result.reason);
     // A narrow place's SE(3) sub-problem failed: next, line up before it on its axis (once per
@@ -1143,6 +1174,12 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     return fail(out.result.reason.empty() ? "planner failed (no reason given)" : out.result.reason,
                 !early_pass);  // a failed early try keeps the approach: nothing to shrink
   }
+  if (attempt_tube_ && centre_in_tube_cells(out.result.traj, *attempt_tube_)) {
+    dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "tube");
+    return fail(str("the plan through the gap at (", attempt_tube_->axis.center.transpose(),
+                    ") leaves the known free space behind it: its centre enters unknown cells"),
+                !early_pass);
+  }
   // The plan's path, every 5 cm: what the checks below look at.
   const std::vector<Eigen::Vector3d> path = traj::resample_by_length(out.result.traj, 0.05);
   // No loops, except on the way of a recovery.
@@ -1151,6 +1188,17 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     if (turning > opt_.max_turning_deg * M_PI / 180.0) {
       ++loops_rejected_;
       dump_failure(*maps_, out.start, out.goal.p, out.plan_id, "loop");
+      // A loop to run up to a gap from right before it (at rest 0.5 m in front of it, gaps10305:
+      // eight such plans in a row, then explore): line up on the gap's axis at its standoff and pass
+      // straight from there, as after a failed SE(3) sub-problem.
+      const bool stopping = committed_.empty() || ns_to_s(committed_start_ns_ - now) + committed_.duration() < 1.0;
+      if (!early_pass && !gap_pass_ && stopping)
+        if (auto g = gap_axis(path)) {
+          gap_pass_ = GapPass{*g, 0, 0, now, 0, 0};
+          ++recoveries_;
+          log::info("receding: recovery approach: the plan loops to run up to the gap at (", g->center.transpose(),
+                    "); lining up on its axis at (", g->standoff.transpose(), ")");
+        }
       return fail(str("the plan loops: its path turns ", turning * 180.0 / M_PI, " deg within ", opt_.loop_window_m,
                       " m (at most ", opt_.max_turning_deg, ")"));
     }
@@ -1266,6 +1314,8 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     ++gap_pass_->commits;
   }
   commit(out, now);
+  if (attempt_tube_) tube_ = std::move(attempt_tube_);  // checked in its tube's map from now on
+  attempt_tube_.reset();
   if (out.recovery == "explore" || out.recovery == "back_off") {
     if (!view_ || (view_->goal - out.goal.p).norm() > 1e-6)
       view_ = PendingView{out.goal.p, out.recovery, (mission_.waypoints[waypoint_] - out.start.p).norm(), waypoint_};
@@ -1373,6 +1423,7 @@ void RecedingPlanner::install(RecedingOutcome& out, TimeNs now) {
   out.ok = true;
   out.traj = out.result.traj;
   committed_ = out.traj;
+  tube_.reset();  // (step() gives a plan through a pass tube its tube after this)
   committed_start_ns_ = out.start_time_ns;
   update_se3_end();
   committed_id_ = out.plan_id;
@@ -1407,6 +1458,68 @@ RecedingPlanner::AxisDeviation RecedingPlanner::axis_deviation(const std::vector
     d.backtrack = std::max(d.backtrack, farthest - along);
   }
   return d;
+}
+
+namespace {
+bool index_less(const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+  return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+}
+}  // namespace
+
+Expected<map::DualMap> carve_pass_tube(const map::DualMap& maps, const Eigen::Vector3d& center,
+                                       const Eigen::Vector3d& normal, double radius, double length,
+                                       const VehicleConfig& vehicle, const map::DualMapOptions& options,
+                                       std::vector<Eigen::Vector3i>* cells) {
+  const double h = maps.hrm_raw.resolution();
+  auto at_centre = [h](const Eigen::Vector3d& p) {  // see RecedingPlanner::frontier_like
+    for (int i = 0; i < 3; ++i)
+      if (const double u = p[i] / h; std::abs(u - std::floor(u) - 0.5) > 1e-6) return false;
+    return true;
+  };
+  if (cells != nullptr) cells->clear();
+  map::PointCloud kept;
+  kept.reserve(maps.points.points().size());
+  for (const Eigen::Vector3d& p : maps.points.points()) {
+    const Eigen::Vector3d e = p - center;
+    const double along = e.dot(normal);
+    const bool inside = along > 0.07 && along < length && (e - along * normal).norm() < radius;
+    if (inside && maps.frontier_at_centres && at_centre(p)) {
+      if (cells != nullptr) cells->push_back(maps.hrm_raw.to_index(p));
+    } else {
+      kept.push_back(p);
+    }
+  }
+  if (cells != nullptr) std::sort(cells->begin(), cells->end(), index_less);
+  auto m = map::build_dual_map(std::move(kept), maps.bounds, vehicle, options);
+  if (!m) return m.status().with_context("the pass tube's map");
+  m->frontier_at_centres = maps.frontier_at_centres;
+  return m;
+}
+
+bool trajectory_enters_cells(const traj::Trajectory& traj, const map::VoxelGrid& grid,
+                             const std::vector<Eigen::Vector3i>& cells, double max_speed_mps) {
+  if (cells.empty() || traj.empty()) return false;
+  const double dt = std::max(1e-3, 0.25 * grid.resolution() / std::max(1.0, max_speed_mps));
+  for (double t = 0.0;; t += dt) {
+    const Eigen::Vector3i c = grid.to_index(traj.position(std::min(t, traj.duration())));
+    if (std::binary_search(cells.begin(), cells.end(), c, index_less)) return true;
+    if (t >= traj.duration()) return false;
+  }
+}
+
+Expected<RecedingPlanner::PassTube> RecedingPlanner::carve_tube(const map::DualMap& maps, const GapAxis& axis) const {
+  // ~10 ms for a 24 m window (the maps are built again from the points kept).
+  PassTube tube;
+  tube.axis = axis;
+  auto m = carve_pass_tube(maps, axis.center, axis.normal, opt_.pass_tube_radius_m, opt_.pass_tube_length_m,
+                           plan_vehicle_, planner_opt_.map, &tube.cells);
+  if (!m) return m.status();
+  tube.maps = std::move(*m);
+  return tube;
+}
+
+bool RecedingPlanner::centre_in_tube_cells(const traj::Trajectory& traj, const PassTube& tube) const {
+  return trajectory_enters_cells(traj, tube.maps.hrm_raw, tube.cells, plan_vehicle_.v_max_mps);
 }
 
 bool RecedingPlanner::frontier_like(const Eigen::Vector3d& p) const {

@@ -136,6 +136,22 @@ struct RecedingOptions {
   double pass_swing_m = 0.0;
   /// ... or that goes back along the axis, before the gap, by more than this [m], [0, 10]; 0 = off.
   double pass_backtrack_m = 0.0;
+  /// The plan through a gap pass's gap (and the check of it, committed, against each new map) does
+  /// not take the frontier of unknown space within this of the gap's axis behind the wall, up to
+  /// pass_tube_length, for an obstacle: seen from a standoff, the space behind a gap is known only in
+  /// the cone the LiDAR sees through it, a tube too thin for the body to roll out of a tilted gap
+  /// (replays of 55 failed attempts before gaps: 4 solved, 30 with the tube). Surfaces seen there stay
+  /// obstacles, the plan's goal must be admissible without the tube, and its centre must not enter an
+  /// unknown cell; the body may sweep into unknown space there, which the next maps show as it
+  /// flies [m], [0, 2]; 0 = off.
+  double pass_tube_radius_m = 0.0;
+  double pass_tube_length_m = 1.5;  ///< ... from the wall's centre plane along the axis [m], [0, 5].
+  /// The committed plan is found unsafe in a new map only where its body comes closer to a map point
+  /// than verify.safety_margin minus this [m], [0, 0.1] (a hysteresis: every plan is verified with
+  /// the full margin when planned; a gap's edges mapped a few millimetres further in as the vehicle
+  /// closes in made 7 committed passes in 8 flights unsafe, each replaced from its moving state
+  /// before the gap or by a stop before it).
+  double unsafe_tolerance_m = 0.0;
   /// For this long after a gap pass, no plan (other than a recovery) whose path goes back through
   /// that gap (0.2 m in front of its wall) is committed [s], [0, 60]; 0 = off.
   double no_return_s = 0.0;
@@ -222,6 +238,20 @@ enum class RecedingState {
 const char* to_string(RecedingState s);
 
 /// Why a plan was attempted.
+/// pass_tube_radius's map: `maps` without the frontier points (unknown space's boundary, at HRM cell
+/// centres: DualMap::frontier_at_centres) within `radius` [m] of the axis through `center` along the
+/// unit `normal`, from 7 cm to `length` [m] behind `center`, built again from the points kept with
+/// `vehicle` and `options`; surface points stay. `cells` (if given) gets the HRM cells of the points
+/// left out, sorted. A map without frontier points comes back unchanged.
+Expected<map::DualMap> carve_pass_tube(const map::DualMap& maps, const Eigen::Vector3d& center,
+                                       const Eigen::Vector3d& normal, double radius, double length,
+                                       const VehicleConfig& vehicle, const map::DualMapOptions& options,
+                                       std::vector<Eigen::Vector3i>* cells = nullptr);
+/// True if the position of `traj` enters one of `cells` (sorted indices of `grid`), sampled every
+/// quarter cell at `max_speed_mps`.
+bool trajectory_enters_cells(const traj::Trajectory& traj, const map::VoxelGrid& grid,
+                             const std::vector<Eigen::Vector3i>& cells, double max_speed_mps);
+
 enum class ReplanTrigger { kNone, kFirst, kUnsafe, kDistance, kAge, kWaypoint, kRetry, kMission, kMap, kOffPlan };
 const char* to_string(ReplanTrigger t);
 
@@ -374,7 +404,20 @@ class RecedingPlanner {
   bool mission_new_ = false;
   std::optional<map::DualMap> maps_;
   std::uint64_t nudges_ = 0;
-  std::optional<map::DualMap> replaced_maps_;  // the map before maps_ (see take_replaced_map)
+  std::optional<map::DualMap> replaced_maps_;
+  // pass_tube_radius: the unknown space behind a gap pass's gap that its plan through may sweep.
+  // attempt_tube_ is the map the current attempt plans in (plan_id: that attempt); tube_ the one of
+  // the committed plan, carved again from every new map for check_committed.
+  struct PassTube {
+    GapAxis axis;
+    std::uint64_t plan_id = 0;
+    map::DualMap maps;
+    std::vector<Eigen::Vector3i> cells;  // the unknown cells carved (HRM indices, sorted)
+  };
+  std::optional<PassTube> attempt_tube_, tube_;
+  Expected<PassTube> carve_tube(const map::DualMap& maps, const GapAxis& axis) const;
+  bool centre_in_tube_cells(const traj::Trajectory& traj,
+                            const PassTube& tube) const;  // the map before maps_ (see take_replaced_map)
   double map_build_s_ = 0.0, safety_check_s_ = 0.0;
   bool have_state_ = false;
   traj::State vehicle_state_;
