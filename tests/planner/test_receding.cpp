@@ -576,7 +576,8 @@ struct GapAside {
 
   explicit GapAside(RecedingOptions o, double width = 0.4, double height = 0.0)
       : GapAside(o, corridor(width, 1.0, height)) {}
-  GapAside(RecedingOptions o, std::vector<Box> boxes) : w(std::move(boxes)) {
+  GapAside(RecedingOptions o, std::vector<Box> boxes, const Vector3d& goal = Vector3d(11, 0, 1.5))
+      : w(std::move(boxes)) {
     w.observe_from(stuck, 2);
     o.approach_m = 1.5;
     o.gap_beyond_wall = true;
@@ -585,7 +586,7 @@ struct GapAside {
     EXPECT_TRUE(rp.ok()) << rp.status().message();
     if (!rp) return;
     p = std::move(*rp);
-    EXPECT_TRUE(p->set_mission(mission(Vector3d(11, 0, 1.5))).ok());
+    EXPECT_TRUE(p->set_mission(mission(goal)).ok());
     EXPECT_TRUE(p->set_map(w.map.snapshot(), 0).ok());
     p->set_vehicle_state(at_rest(stuck), 0);
     approach = p->step(0);
@@ -630,6 +631,59 @@ TEST(Receding, WithPassOnArrivalThePassStartsBeforeTheVehicleComesToRest) {
       EXPECT_FALSE(next.attempted);
       EXPECT_EQ(next.reason, "lining up before the gap");
     }
+  }
+}
+
+// pass_on_arrival's trigger: flying the approach, once within arrival_radius of the standoff below
+// arrival_speed a replan is due even with no new map and less than replan_distance flown since the
+// last plan (the pass then starts from the moving state, not from rest); without pass_on_arrival it
+// is not.
+TEST(Receding, WithPassOnArrivalThePassIsDueOnceWithinTheArrivalRadius) {
+  for (const bool arrival : {true, false}) {
+    RecedingOptions o = options();
+    o.pass_on_arrival = arrival;
+    o.arrival_radius_m = 0.5;
+    o.arrival_speed_mps = 1.5;
+    o.replan_distance_m = 10.0;
+    o.replan_on_map = false;
+    GapAside g(o);
+    ASSERT_TRUE(g.lined_up()) << g.approach.reason;
+    const tn::traj::Trajectory& traj = g.approach.traj;
+    double t = 0;
+    while (t < traj.duration() && ((traj.position(t) - g.standoff).norm() >= 0.45 || traj.velocity(t).norm() >= 1.4))
+      t += 0.005;
+    ASSERT_LT(t, traj.duration() - 0.05) << "arrives moving";
+    const TimeNs before = g.approach.start_time_ns + tn::s_to_ns(std::max(0.0, t - 0.3));
+    g.p->set_vehicle_state(*g.p->committed_state(before), before);
+    EXPECT_EQ(g.p->due(before), ReplanTrigger::kNone) << "0.3 s before";
+    const TimeNs now = g.approach.start_time_ns + tn::s_to_ns(t);
+    g.p->set_vehicle_state(*g.p->committed_state(now), now);
+    EXPECT_EQ(g.p->due(now), arrival ? ReplanTrigger::kDistance : ReplanTrigger::kNone);
+  }
+}
+
+// A mission goal just behind the gap, near its axis, is the plan through's goal (not a point 2.5 m
+// behind the gap, past the goal, and back); one far off the axis is not.
+TEST(Receding, AGoalJustBehindTheGapNearItsAxisIsThePassGoal) {
+  for (const Vector3d& goal : {Vector3d(6.8, 1.0, 1.5), Vector3d(6.6, -0.2, 1.5)}) {
+    SCOPED_TRACE(goal.transpose());
+    RecedingOptions o = options();
+    GapAside g(o, corridor(0.4, 1.0), goal);
+    ASSERT_TRUE(g.lined_up()) << g.approach.reason;
+    TimeNs now = g.approach.start_time_ns + tn::s_to_ns(g.approach.traj.duration() + 0.1);
+    g.w.observe_from(g.standoff, 3);
+    RecedingOutcome out;
+    for (int i = 0; i < 20 && out.recovery != "pass"; ++i, now += tn::s_to_ns(0.1)) {
+      ASSERT_TRUE(g.p->set_map(g.w.map.snapshot(), now).ok());
+      g.p->set_vehicle_state(at_rest(g.standoff), now);
+      if (g.p->due(now) == ReplanTrigger::kNone) continue;
+      out = g.p->step(now);
+    }
+    ASSERT_EQ(out.recovery, "pass") << out.reason;
+    if (goal.y() > 0)
+      EXPECT_LT((out.goal.p - goal).norm(), 1e-9) << out.goal.p.transpose();
+    else
+      EXPECT_NEAR(out.goal.p.y(), 1.0, 0.15) << "on the gap's axis: " << out.goal.p.transpose();
   }
 }
 

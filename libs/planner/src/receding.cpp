@@ -557,6 +557,14 @@ ReplanTrigger RecedingPlanner::due(TimeNs now) const {
   if (opt_.hold_through_gaps && now < committed_se3_end_ns_) return ReplanTrigger::kNone;
   if (have_state_ && (vehicle_state_.p - last_plan_from_).norm() >= opt_.replan_distance_m)
     return ReplanTrigger::kDistance;
+  // Flying the approach to a gap pass's standoff (pass_on_arrival): the pass is due as soon as the
+  // vehicle is within arrival_radius of it below arrival_speed (the distance trigger fires only
+  // every replan_distance: the last metre went by unchecked and the pass started from rest).
+  if (opt_.pass_on_arrival && gap_pass_ && gap_pass_->stage == 0 && have_state_ &&
+      (committed_goal_ - gap_pass_->axis.standoff).norm() < 1e-6 &&
+      (vehicle_state_.p - gap_pass_->axis.standoff).norm() < opt_.arrival_radius_m &&
+      vehicle_state_.v.norm() < opt_.arrival_speed_mps && ns_to_s(now - last_attempt_ns_) >= opt_.min_replan_period_s)
+    return ReplanTrigger::kDistance;
   if (opt_.max_plan_age_s > 0 && ns_to_s(now - last_plan_ns_) >= opt_.max_plan_age_s) return ReplanTrigger::kAge;
   if (opt_.replan_on_map && map_new_ && ns_to_s(now - last_attempt_ns_) >= opt_.min_replan_period_s)
     return ReplanTrigger::kMap;
@@ -963,6 +971,15 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     // The goal of the plan through: straight along the axis, as far behind as the known free space
     // allows.
     auto pass_goal = [&]() -> std::optional<Eigen::Vector3d> {
+      // The mission's goal itself when it lies just behind the gap, within 30 degrees of its axis
+      // (a goal 1.7 m behind the last wall: the pass went 0.8 m past it and came back).
+      if (waypoint_ + 1 == mission_.waypoints.size()) {
+        const Eigen::Vector3d e = mission_.waypoints.back() - gp.axis.center;
+        const double along = e.dot(gp.axis.normal);
+        if (along >= 0.8 && along <= 2.5 && (e - along * gp.axis.normal).norm() <= std::tan(M_PI / 6) * along &&
+            admissible_goal(mission_.waypoints.back()))
+          return mission_.waypoints.back();
+      }
       for (const double d : {2.5, 2.0, 1.6, 1.3, 1.0, 0.8})
         if (const Eigen::Vector3d q = gp.axis.center + d * gp.axis.normal; admissible_goal(q)) return q;
       return std::nullopt;
