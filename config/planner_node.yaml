@@ -38,7 +38,7 @@ receding:
   pass_tube_radius: 0.5  # [m] the plan through may sweep unknown space this near the gap's axis behind its wall (its centre stays in known space; 0 = off)
   pass_tube_length: 1.5  # [m] ... up to this far behind the wall
   no_return: 3.0         # [s] after a gap pass, no plan (other than a recovery) back through that gap
-  look_through: 3.0      # [s] at a gap pass's standoff, wait this long for a goal behind the gap to be known
+  look_through: 1.0      # [s] at a gap pass's standoff, wait this long for a goal behind the gap to be known
   gap_retry_after: 5.0   # [s] a gap whose pass was given up is lined up with again after this long (0 = never)
   max_path_stretch: 2.5  # a new plan whose path is longer than this x its straight distance + 2 m is not committed while the committed plan is safe (0 = off)
   hold_through_gaps: true # no distance/age replans while the committed plan still has a gap ahead ...

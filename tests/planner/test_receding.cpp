@@ -844,6 +844,28 @@ TEST(PassTube, LeavesOutOnlyTheFrontierNearTheAxisBehindTheWall) {
   EXPECT_EQ(same->points.points().size(), maps->points.points().size());
 }
 
+// gap_axis on a path through a tilted slot seen at a slant: the centre is the slot's (in the wall's
+// slab, on its centre), and the normal the wall's — not a place behind the wall where the frontier of
+// the cone the LiDAR saw through the slot comes closer to the path than the slot's edges.
+TEST(Receding, TheGapAxisOfASlotSeenAtASlantLiesInTheWall) {
+  World w(corridor_tilted_slot(1.0, 0.38, 0.72, 55.0), false);
+  const Vector3d eye(3.6, 0.3, 2.1), slot(5.05, 1.0, 1.5);
+  w.observe_from(eye, 3);
+  RecedingOptions o = options();
+  o.approach_m = 1.5;
+  auto rp = RecedingPlanner::create(w.vehicle, w.planner, o);
+  ASSERT_TRUE(rp.ok());
+  ASSERT_TRUE((*rp)->set_map(w.map.snapshot(), 0).ok());
+  std::vector<Vector3d> path;
+  const Vector3d d = (slot - eye).normalized();
+  for (double s = 0; s < (slot - eye).norm() + 1.5; s += 0.05) path.push_back(eye + s * d);
+  const auto g = (*rp)->gap_axis(path);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_LT((g->center - slot).norm(), 0.12) << g->center.transpose();
+  EXPECT_GT(g->normal.x(), 0.97) << g->normal.transpose();
+  EXPECT_LT(std::abs(g->standoff.x() - 3.55), 0.15) << g->standoff.transpose();
+}
+
 // pass_tube_radius in the receding planner: at rest at the standoff of a tilted slot, the plan
 // through is planned, its centre stays in known cells and it ends at rest in known free space; the
 // next map (carved the same way for the committed plan's check) finds it safe.

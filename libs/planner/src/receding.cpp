@@ -1596,14 +1596,20 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
   // narrowest place is no gap (its fitted "wall" was the tube's side: a line-up point far off).
   std::size_t m = k;
   double m_clear = 1e300;
+  std::vector<std::uint32_t> near;
   double run = 0.0;
   for (std::size_t i = k; i < path.size() && run <= 0.6 && maps_->points.any_within(path[i], clear);
        run += i + 1 < path.size() ? (path[i + 1] - path[i]).norm() : 0.0, ++i) {
-    std::uint32_t idx = 0;
-    double d = 0;
-    if (maps_->points.nearest(path[i], clear, idx, d) && d < m_clear) {
-      m_clear = d;
-      m = i;
+    // Narrowness by the surfaces seen only: behind a gap the frontier of unknown space (the cone
+    // the LiDAR saw through it) is narrower than the opening, and a centre taken there lay 0.2 m
+    // behind the wall, its standoff 0.35 m above the gap's axis (gaps10412).
+    maps_->points.radius_query(path[i], clear, near);
+    for (const std::uint32_t j : near) {
+      if (frontier_like(maps_->points.points()[j])) continue;
+      if (const double d = (maps_->points.points()[j] - path[i]).norm(); d < m_clear) {
+        m_clear = d;
+        m = i;
+      }
     }
   }
   std::size_t i0 = m, i1 = m;
@@ -1622,7 +1628,7 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
   int count = 0;
   for (std::uint32_t i : idx) {
     const double along = (maps_->points.points()[i] - center).dot(through);
-    if (along < -0.4 || along > 0.15) continue;
+    if (along < -0.4 || along > 0.15 || frontier_like(maps_->points.points()[i])) continue;
     mean += maps_->points.points()[i];
     ++count;
   }
@@ -1632,13 +1638,14 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
   for (std::uint32_t i : idx) {
     const Eigen::Vector3d q = maps_->points.points()[i];
     const double along = (q - center).dot(through);
-    if (along < -0.4 || along > 0.15) continue;
+    if (along < -0.4 || along > 0.15 || frontier_like(q)) continue;
     cov += (q - mean) * (q - mean).transpose();
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
   const Eigen::Vector3d ev = es.eigenvalues();
   if (!(ev(0) < 0.35 * ev(1))) return std::nullopt;  // not a plane
   Eigen::Vector3d normal = es.eigenvectors().col(0);
+  Eigen::Vector3d face = mean;  // a point of the wall's near face
   // Refit on the points within 5 cm of that plane: the wall's face, without the opening's inner
   // edges and the frontier just behind the wall, which tilted the normal (a standoff 0.4 m off the
   // axis, and every pass from it failed: gaps9612).
@@ -1648,7 +1655,7 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
     for (std::uint32_t i : idx) {
       const Eigen::Vector3d q = maps_->points.points()[i];
       const double along = (q - center).dot(through);
-      if (along < -0.4 || along > 0.15 || std::abs((q - mean).dot(normal)) > 0.05) continue;
+      if (along < -0.4 || along > 0.15 || frontier_like(q) || std::abs((q - mean).dot(normal)) > 0.05) continue;
       in.push_back(q);
       m2 += q;
     }
@@ -1657,12 +1664,18 @@ std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis(const std::vec
       Eigen::Matrix3d c2 = Eigen::Matrix3d::Zero();
       for (const Eigen::Vector3d& q : in) c2 += (q - m2) * (q - m2).transpose();
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es2(c2);
-      if (es2.eigenvalues()(0) < 0.35 * es2.eigenvalues()(1)) normal = es2.eigenvectors().col(0);
+      if (es2.eigenvalues()(0) < 0.35 * es2.eigenvalues()(1)) {
+        normal = es2.eigenvectors().col(0);
+        face = m2;
+      }
     }
   }
   if (normal.dot(through) < 0) normal = -normal;
   if (normal.dot(through) < 0.5) return std::nullopt;  // the way through is not across the wall
-  return gap_axis_at(center, normal);
+  // The gap's slab: 5 cm behind the near face. A path through a slot at a slant comes closest to its
+  // edges past the wall (a centre 0.14 m behind a 0.1 m wall, the standoff as much too far back).
+  const double off = (center - face).dot(normal) - 0.05;
+  return gap_axis_at(std::abs(off) > 0.08 ? Eigen::Vector3d(center - off * normal) : center, normal);
 }
 
 std::optional<RecedingPlanner::GapAxis> RecedingPlanner::gap_axis_at(const Eigen::Vector3d& center,
