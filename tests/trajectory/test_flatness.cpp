@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "tn/core/vehicle.hpp"
 #include "tn/trajectory/flatness.hpp"
@@ -140,6 +141,87 @@ TEST(Flatness, SingularHeadingStaysFinite) {
   const FlatAttitude fa = flat_to_attitude(ff);
   expect_rotation(fa);
   EXPECT_EQ(fa.thrust, 0.0);
+}
+
+TEST(Flatness, MapForwardIsFlatToAttitude) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  FlatnessMap map;
+  for (int it = 0; it < 50; ++it) {
+    FlatState s;
+    s.a = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 8.0;
+    s.j = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 30.0;
+    s.yaw = 3.0 * u(rng);
+    s.yaw_rate = 2.0 * u(rng);
+    const FlatAttitude ref = flat_to_attitude(s), &got = map.forward(s);
+    EXPECT_EQ(got.R, ref.R);
+    EXPECT_EQ(got.q.coeffs(), ref.q.coeffs());
+    EXPECT_EQ(got.thrust, ref.thrust);
+    EXPECT_EQ(got.body_rate, ref.body_rate);
+  }
+}
+
+// L = g_T·thrust + g_z·z_b + g_ω·ω: FlatnessMap::backward against central differences, at random
+// states, a tilted and yawed one, and both sides of the singular heading (thrust along x_c).
+TEST(Flatness, MapBackwardMatchesFiniteDifferences) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto rnd = [&](double sc) -> Eigen::Vector3d { return Eigen::Vector3d(u(rng), u(rng), u(rng)) * sc; };
+  std::vector<FlatState> states;
+  for (int it = 0; it < 20; ++it) {
+    FlatState s;
+    s.a = rnd(6.0);
+    s.j = rnd(20.0);
+    s.yaw = 3.0 * u(rng);
+    s.yaw_rate = u(rng);
+    states.push_back(s);
+  }
+  FlatState tilted;  // ~35° tilt, heading 50° off the tilt direction
+  tilted.a = {5.0, -3.5, 1.0};
+  tilted.j = {-4.0, 7.0, 2.0};
+  tilted.yaw = 0.9;
+  tilted.yaw_rate = -0.6;
+  states.push_back(tilted);
+  FlatState singular;  // |z_b × x_c| ≈ 1e-7: the y_c chart
+  singular.a = {5.0, 5e-7, -kGravity};
+  singular.j = {1.0, 2.0, 3.0};
+  singular.yaw_rate = 0.5;
+  states.push_back(singular);
+  for (const FlatState& s : states) {
+    const Eigen::Vector3d gz = rnd(1.0), gw = rnd(1.0);
+    const double gT = u(rng);
+    auto L = [&](const FlatState& x) {
+      const FlatAttitude at = flat_to_attitude(x);
+      return gT * at.thrust + gz.dot(at.R.col(2)) + gw.dot(at.body_rate);
+    };
+    FlatnessMap map;
+    map.forward(s);
+    Eigen::Vector3d ga, gj;
+    double gy, gyr;
+    map.backward(gT, gz, gw, ga, gj, gy, gyr);
+    // Near the singular heading only differences that stay within one chart are meaningful.
+    const double h = &s == &states.back() ? 1e-9 : 1e-6, tol = &s == &states.back() ? 1e-4 : 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      FlatState p = s, m = s;
+      p.a[k] += h;
+      m.a[k] -= h;
+      EXPECT_NEAR(ga[k], (L(p) - L(m)) / (2 * h), tol * (1 + std::abs(ga[k]))) << "a" << k;
+      p = s;
+      m = s;
+      p.j[k] += h;
+      m.j[k] -= h;
+      EXPECT_NEAR(gj[k], (L(p) - L(m)) / (2 * h), tol * (1 + std::abs(gj[k]))) << "j" << k;
+    }
+    FlatState p = s, m = s;
+    p.yaw += h;
+    m.yaw -= h;
+    EXPECT_NEAR(gy, (L(p) - L(m)) / (2 * h), tol * (1 + std::abs(gy)));
+    p = s;
+    m = s;
+    p.yaw_rate += h;
+    m.yaw_rate -= h;
+    EXPECT_NEAR(gyr, (L(p) - L(m)) / (2 * h), tol * (1 + std::abs(gyr)));
+  }
 }
 
 TEST(Flatness, YawFromVelocity) {

@@ -17,8 +17,15 @@ Eigen::Vector3d thrust_axis(const Eigen::Vector3d& a) {
 }
 
 namespace {
+// What FlatnessMap::backward needs besides R and ω.
+struct Chart {
+  Eigen::Vector3d zb_dot, e, de;  // ż_b; the chart axis (x_c, or y_c when singular) and d/dψ of it
+  double inv_n;                   // 1 / |z_b × e|
+  bool free_fall, singular;
+};
+
 // R and body rates; the quaternion is left to the caller.
-void attitude_and_rates(const FlatState& s, FlatAttitude& out) {
+void attitude_and_rates(const FlatState& s, FlatAttitude& out, Chart* chart = nullptr) {
   const Eigen::Vector3d f = s.a + Eigen::Vector3d(0, 0, kGravity);
   const double T = f.norm();
   Eigen::Vector3d zb = Eigen::Vector3d::UnitZ(), zb_dot = Eigen::Vector3d::Zero();
@@ -32,19 +39,22 @@ void attitude_and_rates(const FlatState& s, FlatAttitude& out) {
   double r;
   const Eigen::Vector3d n = zb.cross(xc);
   const double nn = n.norm();
+  const Eigen::Vector3d yc(-sn, c, 0.0);
   if (nn >= kSingular) {
     yb = n / nn;
     xb = yb.cross(zb);
     const Eigen::Vector3d n_dot = zb_dot.cross(xc) + zb.cross(xc_dot);
     r = -n_dot.dot(xb) / nn;  // r = −ẏ_b·x_b, ẏ_b = (I − y_b y_bᵀ) ṅ/|n|
+    if (chart) *chart = {zb_dot, xc, yc, 1.0 / nn, T < kFreeFall, false};
   } else {
-    const Eigen::Vector3d yc(-sn, c, 0.0), yc_dot(-c * s.yaw_rate, -sn * s.yaw_rate, 0.0);
+    const Eigen::Vector3d yc_dot(-c * s.yaw_rate, -sn * s.yaw_rate, 0.0);
     const Eigen::Vector3d m = yc.cross(zb);
     const double mn = m.norm();  // ≈ 1 here since z_b ∥ x_c ⟂ y_c
     xb = m / mn;
     yb = zb.cross(xb);
     const Eigen::Vector3d m_dot = yc_dot.cross(zb) + yc.cross(zb_dot);
     r = m_dot.dot(yb) / mn;  // r = ẋ_b·y_b
+    if (chart) *chart = {zb_dot, yc, -xc, 1.0 / mn, T < kFreeFall, true};
   }
   out.R.col(0) = xb;
   out.R.col(1) = yb;
@@ -53,14 +63,18 @@ void attitude_and_rates(const FlatState& s, FlatAttitude& out) {
   // ż_b = ω × z_b = q·x_b − p·y_b in world coordinates.
   out.body_rate = Eigen::Vector3d(-zb_dot.dot(yb), zb_dot.dot(xb), r);
 }
+
+void set_quaternion(FlatAttitude& out) {
+  out.q = Eigen::Quaterniond(out.R);
+  out.q.normalize();
+  if (out.q.w() < 0) out.q.coeffs() *= -1.0;
+}
 }  // namespace
 
 FlatAttitude flat_to_attitude(const FlatState& s) {
   FlatAttitude out;
   attitude_and_rates(s, out);
-  out.q = Eigen::Quaterniond(out.R);
-  out.q.normalize();
-  if (out.q.w() < 0) out.q.coeffs() *= -1.0;
+  set_quaternion(out);
   return out;
 }
 
@@ -68,6 +82,57 @@ Eigen::Vector3d flat_body_rate(const FlatState& s) {
   FlatAttitude out;
   attitude_and_rates(s, out);
   return out.body_rate;
+}
+
+const FlatAttitude& FlatnessMap::forward(const FlatState& s) {
+  Chart ch;
+  attitude_and_rates(s, out_, &ch);
+  set_quaternion(out_);
+  zb_dot_ = ch.zb_dot;
+  j_ = s.j;
+  e_ = ch.e;
+  de_ = ch.de;
+  inv_n_ = ch.inv_n;
+  yaw_rate_ = s.yaw_rate;
+  free_fall_ = ch.free_fall;
+  singular_ = ch.singular;
+  return out_;
+}
+
+void FlatnessMap::backward(double grad_thrust, const Eigen::Vector3d& grad_zb, const Eigen::Vector3d& grad_omega,
+                           Eigen::Vector3d& grad_a, Eigen::Vector3d& grad_j, double& grad_yaw,
+                           double& grad_yaw_rate) const {
+  // In both charts, with e the chart axis, σ = z·e, τ = ż·(z × e), κ = ż·e and s = 1/|z × e|:
+  //   r = (ψ̇ z_z − σ τ) s²;  regular (e = x_c): p = −τ s, q = κ s;  singular (e = y_c): p = −κ s, q = −τ s.
+  const Eigen::Vector3d& z = out_.R.col(2);
+  const Eigen::Vector3d& zd = zb_dot_;
+  const double s = inv_n_, s2 = s * s;
+  const double sigma = z.dot(e_), tau = zd.dot(z.cross(e_)), kappa = zd.dot(e_);
+  const double gp = grad_omega.x(), gq = grad_omega.y(), gr = grad_omega.z();
+  const double num = yaw_rate_ * z.z() - sigma * tau;
+  // ∂s/∂σ = σ s³ (s = (1 − σ²)^(−1/2)).
+  double g_tau = -sigma * s2 * gr, g_kappa, g_sigma = gr * (-tau * s2 + 2.0 * sigma * s2 * s2 * num);
+  if (!singular_) {
+    g_tau += -s * gp;
+    g_kappa = s * gq;
+    g_sigma += (-gp * tau + gq * kappa) * sigma * s2 * s;
+  } else {
+    g_tau += -s * gq;
+    g_kappa = -s * gp;
+    g_sigma += (-gp * kappa - gq * tau) * sigma * s2 * s;
+  }
+  grad_yaw_rate = gr * z.z() * s2;
+  Eigen::Vector3d g_z = grad_zb + g_sigma * e_ + g_tau * e_.cross(zd);
+  g_z.z() += gr * yaw_rate_ * s2;
+  const Eigen::Vector3d g_zd = g_tau * z.cross(e_) + g_kappa * e_;
+  const Eigen::Vector3d g_e = g_sigma * z + g_tau * zd.cross(z) + g_kappa * zd;
+  grad_yaw = g_e.dot(de_);
+  if (free_fall_) {
+    grad_a.setZero();
+    grad_j.setZero();
+    return;
+  }
+  thrust_axis_adjoint(z, zd, j_, out_.thrust, grad_thrust, g_z, g_zd, grad_a, grad_j);
 }
 
 double yaw_from_velocity(const Eigen::Vector3d& v, double fallback_yaw, double v_min) {

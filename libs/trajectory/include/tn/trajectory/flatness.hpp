@@ -1,22 +1,31 @@
 #pragma once
-// Quadrotor differential flatness, forward map (after Mellinger & Kumar, ICRA 2011): from the flat
-// outputs (position derivatives and yaw) to attitude, collective thrust and body rates.
+// Quadrotor differential flatness (after Mellinger & Kumar, ICRA 2011): from the flat outputs
+// (position derivatives and yaw) to attitude, collective thrust and body rates. This is the one
+// flatness map of the project: the controller, the verifier and the optimiser (tn/optim/flatness.hpp
+// builds its penalties on it) all use this convention.
 //
-// Frames: world ENU (gravity −g·e3, g = tn::kGravity = 9.81 m/s²), body FLU. Thrust is the collective
-// specific force along +z_b [m/s²] (per unit mass). Drag is ignored (the planning model).
+// Frames and convention (README "Conventions"): world ENU (gravity −g·e3, g = tn::kGravity =
+// 9.81 m/s²), body FLU, R maps body vectors into the world, quaternions Hamilton (w, x, y, z) with
+// w ≥ 0. Thrust is the collective specific force along +z_b [m/s²] (per unit mass). Drag is ignored
+// (the planning model).
 //
-// Attitude construction (the "x_c" convention of Mellinger & Kumar):
+// Attitude construction (the "x_c" convention of Mellinger & Kumar): the heading ψ fixes the
+// body x axis as the projection of x_c onto the plane normal to the thrust axis:
 //   f   = a + g·e3,  thrust = |f|,  z_b = f / |f|
 //   x_c = (cos ψ, sin ψ, 0),  y_b = normalize(z_b × x_c),  x_b = y_b × z_b,  R = [x_b y_b z_b]
-// Body rates ω (FLU, R^T Ṙ = [ω]×) follow exactly from jerk and yaw rate:
+// Body rates ω = (p, q, r) (FLU, R^T Ṙ = [ω]×) follow exactly from jerk and yaw rate:
 //   ż_b = (I − z_b z_bᵀ) j / |f|,   p = −ż_b·y_b,   q = ż_b·x_b,
-//   r = −ẏ_b·x_b with ẏ_b from d/dt normalize(z_b × x_c).
+//   r = −ẏ_b·x_b with ẏ_b from d/dt normalize(z_b × x_c); in closed form, with σ = z_b·x_c and
+//   τ = ż_b·(z_b × x_c):  r = (ψ̇ z_b,z − σ τ) / (1 − σ²).
 // (Mellinger's r = ψ̇·(e3·z_b) is an approximation; the form above is exact for this construction.)
 //
 // Degenerate cases, documented rather than hidden:
 //   * free fall (|f| < 1e-9 m/s²): z_b := e3, thrust 0, p = q = 0.
 //   * z_b ∥ x_c (|z_b × x_c| < 1e-6: body pitched ±90° towards the heading): the construction switches
 //     to y_c = (−sin ψ, cos ψ, 0), x_b = normalize(y_c × z_b), y_b = z_b × x_b; rates stay finite.
+//
+// `FlatnessMap` is the same map with its exact adjoint (∂/∂a, ∂/∂j, ∂/∂ψ, ∂/∂ψ̇ of a loss on thrust,
+// z_b and ω) for gradient-based users; `flat_to_attitude` and `FlatnessMap::forward` agree bit for bit.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -45,6 +54,36 @@ FlatAttitude flat_to_attitude(const FlatState& s);
 
 /// Just the body rates of flat_to_attitude (no quaternion): for inner loops such as the verifier.
 Eigen::Vector3d flat_body_rate(const FlatState& s);
+
+/// flat_to_attitude with its adjoint. `forward` caches what `backward` needs (one instance per thread).
+class FlatnessMap {
+ public:
+  /// Same as flat_to_attitude(s) (s.v is not used).
+  const FlatAttitude& forward(const FlatState& s);
+  /// Adjoint of the last `forward`: from ∂L/∂thrust, ∂L/∂z_b (z_b = R e3) and ∂L/∂ω to ∂L/∂a, ∂L/∂j,
+  /// ∂L/∂ψ and ∂L/∂ψ̇ (R and q themselves are outputs, not differentiated). Zero in free fall.
+  void backward(double grad_thrust, const Eigen::Vector3d& grad_zb, const Eigen::Vector3d& grad_omega,
+                Eigen::Vector3d& grad_a, Eigen::Vector3d& grad_j, double& grad_yaw, double& grad_yaw_rate) const;
+
+ private:
+  FlatAttitude out_;
+  Eigen::Vector3d zb_dot_ = Eigen::Vector3d::Zero(), j_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_ = Eigen::Vector3d::UnitX(), de_ = Eigen::Vector3d::UnitY();  // chart axis, d/dψ of it
+  double inv_n_ = 1.0, yaw_rate_ = 0.0;
+  bool free_fall_ = false, singular_ = false;
+};
+
+/// Adjoint of z_b = f / |f| and ż_b = (I − z_b z_bᵀ) j / |f| with f = a + g e3 (|f| = thrust): from
+/// ∂L/∂thrust, ∂L/∂z_b and ∂L/∂ż_b to ∂L/∂a and ∂L/∂j (assigned). Inline: the optimiser's inner loop.
+inline void thrust_axis_adjoint(const Eigen::Vector3d& z_b, const Eigen::Vector3d& zb_dot, const Eigen::Vector3d& j,
+                                double thrust, double grad_thrust, Eigen::Vector3d grad_zb,
+                                const Eigen::Vector3d& grad_zb_dot, Eigen::Vector3d& grad_a, Eigen::Vector3d& grad_j) {
+  const double inv_f = 1.0 / thrust;
+  grad_j = (grad_zb_dot - z_b * z_b.dot(grad_zb_dot)) * inv_f;
+  grad_zb -= (z_b.dot(j) * grad_zb_dot + grad_zb_dot.dot(z_b) * j) * inv_f;
+  grad_thrust -= zb_dot.dot(grad_zb_dot) * inv_f;
+  grad_a = (grad_zb - z_b * z_b.dot(grad_zb)) * inv_f + grad_thrust * z_b;
+}
 
 /// Just z_b = normalize(a + g·e3) (e3 in free fall): all that the axisymmetric body ellipsoid
 /// R·diag(r, r, h) depends on.
