@@ -17,15 +17,8 @@ Eigen::Vector3d thrust_axis(const Eigen::Vector3d& a) {
 }
 
 namespace {
-// What FlatnessMap::backward needs besides R and ω.
-struct Chart {
-  Eigen::Vector3d zb_dot, e, de;  // ż_b; the chart axis (x_c, or y_c when singular) and d/dψ of it
-  double inv_n;                   // 1 / |z_b × e|
-  bool free_fall, singular;
-};
-
 // R and body rates; the quaternion is left to the caller.
-void attitude_and_rates(const FlatState& s, FlatAttitude& out, Chart* chart = nullptr) {
+void attitude_and_rates(const FlatState& s, FlatAttitude& out, FlatnessMap::Cache* cache = nullptr) {
   const Eigen::Vector3d f = s.a + Eigen::Vector3d(0, 0, kGravity);
   const double T = f.norm();
   Eigen::Vector3d zb = Eigen::Vector3d::UnitZ(), zb_dot = Eigen::Vector3d::Zero();
@@ -45,7 +38,7 @@ void attitude_and_rates(const FlatState& s, FlatAttitude& out, Chart* chart = nu
     xb = yb.cross(zb);
     const Eigen::Vector3d n_dot = zb_dot.cross(xc) + zb.cross(xc_dot);
     r = -n_dot.dot(xb) / nn;  // r = −ẏ_b·x_b, ẏ_b = (I − y_b y_bᵀ) ṅ/|n|
-    if (chart) *chart = {zb_dot, xc, yc, 1.0 / nn, T < kFreeFall, false};
+    if (cache) *cache = {zb_dot, s.j, xc, yc, 1.0 / nn, s.yaw_rate, T < kFreeFall, false};
   } else {
     const Eigen::Vector3d yc_dot(-c * s.yaw_rate, -sn * s.yaw_rate, 0.0);
     const Eigen::Vector3d m = yc.cross(zb);
@@ -54,7 +47,7 @@ void attitude_and_rates(const FlatState& s, FlatAttitude& out, Chart* chart = nu
     yb = zb.cross(xb);
     const Eigen::Vector3d m_dot = yc_dot.cross(zb) + yc.cross(zb_dot);
     r = m_dot.dot(yb) / mn;  // r = ẋ_b·y_b
-    if (chart) *chart = {zb_dot, yc, -xc, 1.0 / mn, T < kFreeFall, true};
+    if (cache) *cache = {zb_dot, s.j, yc, -xc, 1.0 / mn, s.yaw_rate, T < kFreeFall, true};
   }
   out.R.col(0) = xb;
   out.R.col(1) = yb;
@@ -85,17 +78,8 @@ Eigen::Vector3d flat_body_rate(const FlatState& s) {
 }
 
 const FlatAttitude& FlatnessMap::forward(const FlatState& s) {
-  Chart ch;
-  attitude_and_rates(s, out_, &ch);
+  attitude_and_rates(s, out_, &c_);
   set_quaternion(out_);
-  zb_dot_ = ch.zb_dot;
-  j_ = s.j;
-  e_ = ch.e;
-  de_ = ch.de;
-  inv_n_ = ch.inv_n;
-  yaw_rate_ = s.yaw_rate;
-  free_fall_ = ch.free_fall;
-  singular_ = ch.singular;
   return out_;
 }
 
@@ -105,14 +89,14 @@ void FlatnessMap::backward(double grad_thrust, const Eigen::Vector3d& grad_zb, c
   // In both charts, with e the chart axis, σ = z·e, τ = ż·(z × e), κ = ż·e and s = 1/|z × e|:
   //   r = (ψ̇ z_z − σ τ) s²;  regular (e = x_c): p = −τ s, q = κ s;  singular (e = y_c): p = −κ s, q = −τ s.
   const Eigen::Vector3d& z = out_.R.col(2);
-  const Eigen::Vector3d& zd = zb_dot_;
-  const double s = inv_n_, s2 = s * s;
-  const double sigma = z.dot(e_), tau = zd.dot(z.cross(e_)), kappa = zd.dot(e_);
+  const Eigen::Vector3d& zd = c_.zb_dot;
+  const double s = c_.inv_n, s2 = s * s;
+  const double sigma = z.dot(c_.e), tau = zd.dot(z.cross(c_.e)), kappa = zd.dot(c_.e);
   const double gp = grad_omega.x(), gq = grad_omega.y(), gr = grad_omega.z();
-  const double num = yaw_rate_ * z.z() - sigma * tau;
+  const double num = c_.yaw_rate * z.z() - sigma * tau;
   // ∂s/∂σ = σ s³ (s = (1 − σ²)^(−1/2)).
   double g_tau = -sigma * s2 * gr, g_kappa, g_sigma = gr * (-tau * s2 + 2.0 * sigma * s2 * s2 * num);
-  if (!singular_) {
+  if (!c_.singular) {
     g_tau += -s * gp;
     g_kappa = s * gq;
     g_sigma += (-gp * tau + gq * kappa) * sigma * s2 * s;
@@ -122,17 +106,17 @@ void FlatnessMap::backward(double grad_thrust, const Eigen::Vector3d& grad_zb, c
     g_sigma += (-gp * kappa - gq * tau) * sigma * s2 * s;
   }
   grad_yaw_rate = gr * z.z() * s2;
-  Eigen::Vector3d g_z = grad_zb + g_sigma * e_ + g_tau * e_.cross(zd);
-  g_z.z() += gr * yaw_rate_ * s2;
-  const Eigen::Vector3d g_zd = g_tau * z.cross(e_) + g_kappa * e_;
+  Eigen::Vector3d g_z = grad_zb + g_sigma * c_.e + g_tau * c_.e.cross(zd);
+  g_z.z() += gr * c_.yaw_rate * s2;
+  const Eigen::Vector3d g_zd = g_tau * z.cross(c_.e) + g_kappa * c_.e;
   const Eigen::Vector3d g_e = g_sigma * z + g_tau * zd.cross(z) + g_kappa * zd;
-  grad_yaw = g_e.dot(de_);
-  if (free_fall_) {
+  grad_yaw = g_e.dot(c_.de);
+  if (c_.free_fall) {
     grad_a.setZero();
     grad_j.setZero();
     return;
   }
-  thrust_axis_adjoint(z, zd, j_, out_.thrust, grad_thrust, g_z, g_zd, grad_a, grad_j);
+  thrust_axis_adjoint(z, zd, c_.j, out_.thrust, grad_thrust, g_z, g_zd, grad_a, grad_j);
 }
 
 double yaw_from_velocity(const Eigen::Vector3d& v, double fallback_yaw, double v_min) {

@@ -65,12 +65,17 @@ class FlatnessMap {
   void backward(double grad_thrust, const Eigen::Vector3d& grad_zb, const Eigen::Vector3d& grad_omega,
                 Eigen::Vector3d& grad_a, Eigen::Vector3d& grad_j, double& grad_yaw, double& grad_yaw_rate) const;
 
+  /// What `backward` needs besides the attitude (filled by `forward`).
+  struct Cache {
+    Eigen::Vector3d zb_dot = Eigen::Vector3d::Zero(), j = Eigen::Vector3d::Zero();
+    Eigen::Vector3d e = Eigen::Vector3d::UnitX(), de = Eigen::Vector3d::UnitY();  // chart axis, d/dψ of it
+    double inv_n = 1.0, yaw_rate = 0.0;                                           // 1 / |z_b × e|; ψ̇
+    bool free_fall = false, singular = false;                                     // singular: the y_c chart
+  };
+
  private:
   FlatAttitude out_;
-  Eigen::Vector3d zb_dot_ = Eigen::Vector3d::Zero(), j_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d e_ = Eigen::Vector3d::UnitX(), de_ = Eigen::Vector3d::UnitY();  // chart axis, d/dψ of it
-  double inv_n_ = 1.0, yaw_rate_ = 0.0;
-  bool free_fall_ = false, singular_ = false;
+  Cache c_;
 };
 
 /// Adjoint of z_b = f / |f| and ż_b = (I − z_b z_bᵀ) j / |f| with f = a + g e3 (|f| = thrust): from
