@@ -8,6 +8,7 @@
 #include <deque>
 #include <vector>
 
+#include "../common/options_yaml.hpp"
 #include "quad_model.hpp"
 #include "tn/control/delay.hpp"
 #include "tn/control/guard.hpp"
@@ -90,17 +91,11 @@ TEST(Guard, NotFollowingNaNAttitudeAndOptions) {
   EXPECT_EQ(cycles, 4);
   EXPECT_FALSE(DivergenceGuard().update(0, true, 0, 0, 0, 80.0 * M_PI / 180).tripped);
 
-  auto node = ConfigNode::parse("position: 0.8\ntime: 0.5\nresume:\n  position: 0.2\n", "guard.yaml");
-  ASSERT_TRUE(node.ok());
-  GuardOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
-  EXPECT_TRUE(node->finish().ok());
+  const auto o = tn::test::load_yaml<GuardOptions>("position: 0.8\ntime: 0.5\nresume:\n  position: 0.2\n");
   EXPECT_DOUBLE_EQ(o.position_m, 0.8);
   EXPECT_DOUBLE_EQ(o.time_s, 0.5);
   EXPECT_DOUBLE_EQ(o.resume_position_m, 0.2);
-  auto bad = ConfigNode::parse("time: 0\n", "guard.yaml");
-  ASSERT_TRUE(bad.ok());
-  const Status s = GuardOptions{}.load(*bad);
+  const Status s = tn::test::load_yaml_status<GuardOptions>("time: 0\n");
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("time"), std::string::npos) << s.message();
 }

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "../common/options_yaml.hpp"
 #include "quad_model.hpp"
 #include "tn/control/mpc.hpp"
 #include "tn/trajectory/flatness.hpp"
@@ -255,14 +256,10 @@ TEST(Mpc, So3LogExpRoundTrip) {
 }
 
 TEST(MpcOptions, LoadAndValidate) {
-  auto node = ConfigNode::parse(
+  const auto o = tn::test::load_yaml<MpcOptions>(
       "horizon: 25\ndt: 0.015\nweights:\n  position: [100, 100, 200]\n  thrust: 0.2\n"
       "yaw:\n  mode: constant\nqp:\n  max_iterations: 30\n",
       "mpc.yaml");
-  ASSERT_TRUE(node.ok()) << node.status().to_string();
-  MpcOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
-  EXPECT_TRUE(node->finish().ok());
   EXPECT_EQ(o.horizon, 25);
   EXPECT_DOUBLE_EQ(o.dt_s, 0.015);
   EXPECT_DOUBLE_EQ(o.w_position.z(), 200.0);
@@ -270,20 +267,12 @@ TEST(MpcOptions, LoadAndValidate) {
   EXPECT_EQ(o.yaw_mode, YawMode::kConstant);
   EXPECT_EQ(o.qp_max_iterations, 30);
 
-  auto bad = ConfigNode::parse("dt: 0.5\n", "mpc.yaml");
-  ASSERT_TRUE(bad.ok());
-  MpcOptions o2;
-  const Status s = o2.load(*bad);
+  const Status s = tn::test::load_yaml_status<MpcOptions>("dt: 0.5\n", "mpc.yaml");
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("dt"), std::string::npos) << s.message();
-  auto unknown = ConfigNode::parse("horizon: 20\nhorizn: 3\n", "mpc.yaml");
-  ASSERT_TRUE(unknown.ok());
-  MpcOptions o3;
-  ASSERT_TRUE(o3.load(*unknown).ok());
-  EXPECT_FALSE(unknown->finish().ok());
-  auto mode = ConfigNode::parse("yaw:\n  mode: spin\n", "mpc.yaml");
-  ASSERT_TRUE(mode.ok());
-  EXPECT_FALSE(MpcOptions{}.load(*mode).ok());
+  const Status unknown = tn::test::load_yaml_status<MpcOptions>("horizon: 20\nhorizn: 3\n", "mpc.yaml");
+  EXPECT_NE(unknown.message().find("horizn"), std::string::npos) << unknown.message();
+  EXPECT_FALSE(tn::test::load_yaml_status<MpcOptions>("yaw:\n  mode: spin\n", "mpc.yaml").ok());
 
   MpcOptions neg;
   neg.w_body_rate.y() = 0.0;

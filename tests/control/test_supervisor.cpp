@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "../common/options_yaml.hpp"
 #include "tn/control/supervisor.hpp"
 #include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/poly.hpp"
@@ -196,17 +197,11 @@ TEST(Supervisor, PendingPlanThatEndedBeforePromotionBrakes) {
 }
 
 TEST(SupervisorOptions, LoadAndValidate) {
-  auto node = ConfigNode::parse("horizon: 0.3\nheartbeat_timeout: 1.0\nbrake:\n  decel: 3\n", "sup.yaml");
-  ASSERT_TRUE(node.ok());
-  SupervisorOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
-  EXPECT_TRUE(node->finish().ok());
+  const auto o = tn::test::load_yaml<SupervisorOptions>("horizon: 0.3\nheartbeat_timeout: 1.0\nbrake:\n  decel: 3\n");
   EXPECT_DOUBLE_EQ(o.horizon_s, 0.3);
   EXPECT_DOUBLE_EQ(o.heartbeat_timeout_s, 1.0);
   EXPECT_DOUBLE_EQ(o.brake_decel_mps2, 3.0);
-  auto bad = ConfigNode::parse("heartbeat_timeout: 0\n", "sup.yaml");
-  ASSERT_TRUE(bad.ok());
-  EXPECT_FALSE(SupervisorOptions{}.load(*bad).ok());
+  EXPECT_FALSE(tn::test::load_yaml_status<SupervisorOptions>("heartbeat_timeout: 0\n").ok());
   SupervisorOptions neg;
   neg.brake_decel_mps2 = -1;
   EXPECT_FALSE(Supervisor::create(neg).ok());

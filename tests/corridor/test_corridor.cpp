@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "../common/options_yaml.hpp"
 #include "tn/corridor/corridor.hpp"
 
 namespace tn::corridor {
@@ -209,17 +210,12 @@ TEST(Corridor, RejectsBadInput) {
 }
 
 TEST(Corridor, OptionsLoadFromYaml) {
-  auto n = ConfigNode::parse("box_half_extents: [2.0, 1.0, 0.5]\npoint_margin: 0.04\nmax_planes: 32\n", "c.yaml");
-  ASSERT_TRUE(n.ok());
-  CorridorOptions o;
-  ASSERT_TRUE(o.load(*n).ok());
-  EXPECT_TRUE(n->finish().ok());
+  const auto o =
+      tn::test::load_yaml<CorridorOptions>("box_half_extents: [2.0, 1.0, 0.5]\npoint_margin: 0.04\nmax_planes: 32\n");
   EXPECT_EQ(o.box_half_extents_m, Eigen::Vector3d(2.0, 1.0, 0.5));
   EXPECT_EQ(o.point_margin_m, 0.04);
   EXPECT_EQ(o.max_planes, 32);
-  auto bad = ConfigNode::parse("point_margin: -1\n", "c.yaml");
-  ASSERT_TRUE(bad.ok());
-  EXPECT_FALSE(CorridorOptions{}.load(*bad).ok());
+  EXPECT_FALSE(tn::test::load_yaml_status<CorridorOptions>("point_margin: -1\n").ok());
 }
 
 TEST(Polytope, ContainsShrinkIntersect) {

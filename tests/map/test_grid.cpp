@@ -3,6 +3,7 @@
 
 #include <random>
 
+#include "../common/options_yaml.hpp"
 #include "tn/core/config.hpp"
 #include "tn/map/dual_map.hpp"
 
@@ -211,17 +212,11 @@ TEST(DualMap, RejectsBadInput) {
 }
 
 TEST(DualMap, OptionsLoad) {
-  auto c = ConfigNode::parse("lrm_resolution: 0.3\nhrm_resolution: 0.1\ninflation_cells: 2\n", "test.yaml");
-  ASSERT_TRUE(c.ok());
-  DualMapOptions o;
-  ASSERT_TRUE(o.load(*c).ok());
-  EXPECT_TRUE(c->finish().ok());
+  const auto o = tn::test::load_yaml<DualMapOptions>("lrm_resolution: 0.3\nhrm_resolution: 0.1\ninflation_cells: 2\n");
   EXPECT_DOUBLE_EQ(o.lrm_resolution_m, 0.3);
   EXPECT_DOUBLE_EQ(o.hrm_resolution_m, 0.1);
   EXPECT_EQ(o.inflation_cells, 2);
-  auto bad = ConfigNode::parse("inflation_cells: -1\n", "bad.yaml");
-  ASSERT_TRUE(bad.ok());
-  EXPECT_FALSE(DualMapOptions{}.load(*bad).ok());
+  EXPECT_FALSE(tn::test::load_yaml_status<DualMapOptions>("inflation_cells: -1\n").ok());
 }
 
 }  // namespace

@@ -1,19 +1,16 @@
 #include <gtest/gtest.h>
 
+#include "../common/options_yaml.hpp"
 #include "scenes.hpp"
 
 namespace tn::optim {
 namespace {
 
 TEST(OptimOptions, LoadsYamlWithBoundsAndUnknownKeys) {
-  auto node = ConfigNode::parse(
+  const auto o = tn::test::load_yaml<OptimOptions>(
       "weights: {time: 200, corridor: 5.0e4}\nsamples_per_piece: 24\ncorridor_margin: 0.05\n"
       "lbfgs: {memory: 8, max_iterations: 100}\ncheck: {corridor_tolerance: 0.002}\n",
       "optim.yaml");
-  ASSERT_TRUE(node.ok());
-  OptimOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
-  EXPECT_TRUE(node->finish().ok());
   EXPECT_DOUBLE_EQ(o.weight_time, 200);
   EXPECT_DOUBLE_EQ(o.weight_corridor, 5e4);
   EXPECT_EQ(o.samples_per_piece, 24);
@@ -23,16 +20,12 @@ TEST(OptimOptions, LoadsYamlWithBoundsAndUnknownKeys) {
   EXPECT_DOUBLE_EQ(o.corridor_tolerance_m, 0.002);
   EXPECT_DOUBLE_EQ(o.weight_energy, OptimOptions{}.weight_energy);  // untouched default
 
-  auto bad = ConfigNode::parse("samples_per_piece: 1\n", "optim.yaml");
-  ASSERT_TRUE(bad.ok());
-  const Status st = OptimOptions{}.load(*bad);
+  const Status st = tn::test::load_yaml_status<OptimOptions>("samples_per_piece: 1\n", "optim.yaml");
   EXPECT_FALSE(st.ok());
   EXPECT_NE(st.message().find("samples_per_piece"), std::string::npos) << st.message();
 
-  auto unknown = ConfigNode::parse("weights: {tiem: 3}\n", "optim.yaml");
-  ASSERT_TRUE(unknown.ok());
-  ASSERT_TRUE(OptimOptions{}.load(*unknown).ok());
-  EXPECT_FALSE(unknown->finish().ok());
+  const Status unknown = tn::test::load_yaml_status<OptimOptions>("weights: {tiem: 3}\n", "optim.yaml");
+  EXPECT_NE(unknown.message().find("tiem"), std::string::npos) << unknown.message();
 }
 
 TEST(Optimize, MalformedProblemsGiveStatus) {

@@ -4,6 +4,7 @@
 
 #include <set>
 
+#include "../common/options_yaml.hpp"
 #include "tn/search/mr_search.hpp"
 
 namespace tn::search {
@@ -294,14 +295,10 @@ TEST(MrSearch, BadInputAndNothingToWake) {
 }
 
 TEST(SearchOptions, LoadsYamlWithBounds) {
-  auto n = ConfigNode::parse(
+  const auto o = tn::test::load_yaml<SearchOptions>(
       "lrs_max_expansions: 1000\nhrs_max_expansions: 50000\nwindow_margin: 0.5\nbatch_expansions: 64\n"
       "mode: interleaved\nwall_cap: 0.2\nhrs_expansion_weight: 1.5\npersistent_workers: false\n",
       "search.yaml");
-  ASSERT_TRUE(n.ok());
-  SearchOptions o;
-  ASSERT_TRUE(o.load(*n).ok());
-  EXPECT_TRUE(n->finish().ok());
   EXPECT_EQ(o.lrs_max_expansions, 1000);
   EXPECT_EQ(o.hrs_max_expansions, 50000);
   EXPECT_EQ(o.window_margin_m, 0.5);
@@ -313,18 +310,12 @@ TEST(SearchOptions, LoadsYamlWithBounds) {
 
   for (const char* bad : {"mode: fast\n", "wall_cap: -1\n", "batch_expansions: 0\n", "lrs_max_expansions: 1.5\n",
                           "window_margin: 1000\n"}) {
-    auto b = ConfigNode::parse(bad, "search.yaml");
-    ASSERT_TRUE(b.ok());
-    SearchOptions ob;
-    const Status st = ob.load(*b);
+    const Status st = tn::test::load_yaml_status<SearchOptions>(bad, "search.yaml");
     EXPECT_FALSE(st.ok()) << bad;
     EXPECT_NE(st.message().find("search.yaml"), std::string::npos) << st.message();
   }
-  auto unknown = ConfigNode::parse("wall_cap: 0.5\nbogus: 1\n", "search.yaml");
-  ASSERT_TRUE(unknown.ok());
-  SearchOptions ou;
-  ASSERT_TRUE(ou.load(*unknown).ok());
-  EXPECT_FALSE(unknown->finish().ok());
+  const Status unknown = tn::test::load_yaml_status<SearchOptions>("wall_cap: 0.5\nbogus: 1\n", "search.yaml");
+  EXPECT_NE(unknown.message().find("bogus"), std::string::npos) << unknown.message();
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "../common/options_yaml.hpp"
 #include "tn/map/mesh.hpp"
 #include "tn/sim/imu.hpp"
 #include "tn/sim/lidar.hpp"
@@ -188,15 +189,11 @@ TEST(Lidar, MotionDistortionCastsEachRayFromItsOwnPose) {
 }
 
 TEST(Lidar, OptionsLoadAndReject) {
-  auto node = ConfigNode::parse(
+  const auto o = tn::test::load_yaml<LidarOptions>(
       "range_max: 30\npoints_per_scan: 1000\nextrinsic:\n  translation: [0, 0, 0.1]\n  rpy: [180, 0, 0]\n", "l.yaml");
-  ASSERT_TRUE(node.ok());
-  LidarOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
   EXPECT_EQ(o.points_per_scan, 1000);
   EXPECT_DOUBLE_EQ(o.range_max_m, 30.0);
   EXPECT_DOUBLE_EQ(o.translation_m.z(), 0.1);
-  EXPECT_TRUE(node->finish().ok());
   auto bad = ConfigNode::parse("vertical_min: 60\nvertical_max: 50\n", "l.yaml");
   ASSERT_TRUE(bad.ok());
   LidarOptions o2;

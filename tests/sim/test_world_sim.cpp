@@ -2,6 +2,7 @@
 // ground plane, determinism, motion-distorted scans, options.
 #include <gtest/gtest.h>
 
+#include "../common/options_yaml.hpp"
 #include "tn/map/mesh.hpp"
 #include "tn/sim/world_sim.hpp"
 
@@ -169,11 +170,7 @@ TEST(Simulator, OptionsLoadFromYamlAndRejectUnknownKeys) {
       "lidar: {enabled: true, motion_distortion: true, points_per_scan: 5000, range_max: 30}\n"
       "imu: {rate: 400}\n"
       "odometry: {rate: 50, position_sigma: 0.02}\n";
-  auto node = ConfigNode::parse(yaml, "sim.yaml");
-  ASSERT_TRUE(node.ok());
-  SimulatorOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
-  EXPECT_TRUE(node->finish().ok());
+  const auto o = tn::test::load_yaml<SimulatorOptions>(yaml, "sim.yaml");
   EXPECT_EQ(o.seed, 7);
   EXPECT_FALSE(o.ground_enabled);
   EXPECT_EQ(o.quadrotor.step_ns(), 500'000);
@@ -181,11 +178,7 @@ TEST(Simulator, OptionsLoadFromYamlAndRejectUnknownKeys) {
   EXPECT_EQ(o.lidar.points_per_scan, 5000);
   EXPECT_DOUBLE_EQ(o.imu.rate_hz, 400);
   EXPECT_DOUBLE_EQ(o.odometry.position_sigma_m, 0.02);
-  auto bad = ConfigNode::parse("lidar: {range_maxx: 3}\n", "sim.yaml");
-  ASSERT_TRUE(bad.ok());
-  SimulatorOptions o2;
-  ASSERT_TRUE(o2.load(*bad).ok());
-  const Status st = bad->finish();
+  const Status st = tn::test::load_yaml_status<SimulatorOptions>("lidar: {range_maxx: 3}\n", "sim.yaml");
   EXPECT_FALSE(st.ok());
   EXPECT_NE(st.message().find("range_maxx"), std::string::npos) << st.message();
 }

@@ -4,11 +4,28 @@
 
 #include <cstdlib>
 
+#include "../common/options_yaml.hpp"
 #include "test_support.hpp"
 #include "tn/transport/participant.hpp"
 
 namespace tn::transport {
 namespace {
+
+/// A Fast DDS profiles document holding the XML elements `profiles`.
+std::string profiles_document(const std::string& profiles) {
+  return "<?xml version=\"1.0\"?>\n<dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\"><profiles>\n" +
+         profiles + "</profiles></dds>\n";
+}
+
+/// A participant on the profile file `path` fails to start (no defaults instead), naming the file.
+void expect_participant_fails_naming(const std::string& path) {
+  ParticipantOptions opts;
+  opts.profile_file = path;
+  opts.domain_id = testing::test_domain();
+  auto p = Participant::create(opts);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.status().message().find(path), std::string::npos) << p.status().message();
+}
 
 TEST(Profiles, MissingFileIsNotFoundNamingTheFile) {
   const std::string path = "/nonexistent/dir/tn-profiles.xml";
@@ -17,12 +34,7 @@ TEST(Profiles, MissingFileIsNotFoundNamingTheFile) {
   EXPECT_EQ(s.code(), ErrorCode::kNotFound);
   EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
 
-  ParticipantOptions opts;
-  opts.profile_file = path;
-  opts.domain_id = testing::test_domain();
-  auto p = Participant::create(opts);
-  ASSERT_FALSE(p.ok());
-  EXPECT_NE(p.status().message().find(path), std::string::npos) << p.status().message();
+  expect_participant_fails_naming(path);
 }
 
 TEST(Profiles, SyntaxErrorIsInvalidArgumentNamingTheFile) {
@@ -37,21 +49,14 @@ TEST(Profiles, SyntaxErrorIsInvalidArgumentNamingTheFile) {
   EXPECT_NE(s.message().find("malformed"), std::string::npos) << s.message();
 
   // A participant on it fails the same way instead of starting with defaults.
-  ParticipantOptions opts;
-  opts.profile_file = path;
-  opts.domain_id = testing::test_domain();
-  auto p = Participant::create(opts);
-  ASSERT_FALSE(p.ok());
-  EXPECT_NE(p.status().message().find(path), std::string::npos);
+  expect_participant_fails_naming(path);
 }
 
 TEST(Profiles, InvalidQosValueIsRejectedNamingTheFile) {
   // Well-formed XML with a reliability kind Fast DDS does not know.
   const std::string path = testing::write_temp_file(
-      "bad_value.xml",
-      "<?xml version=\"1.0\"?>\n<dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\"><profiles>\n"
-      "<data_writer profile_name=\"tn_badvalue_writer\"><qos><reliability><kind>VERY_RELIABLE</kind>"
-      "</reliability></qos></data_writer>\n</profiles></dds>\n");
+      "bad_value.xml", profiles_document("<data_writer profile_name=\"tn_badvalue_writer\"><qos><reliability>"
+                                         "<kind>VERY_RELIABLE</kind></reliability></qos></data_writer>\n"));
   Status s = load_profile_file(path);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
@@ -59,10 +64,8 @@ TEST(Profiles, InvalidQosValueIsRejectedNamingTheFile) {
 
 TEST(Profiles, FileWithoutOurProfilesNamesTheMissingProfile) {
   const std::string path = testing::write_temp_file(
-      "foreign.xml",
-      "<?xml version=\"1.0\"?>\n<dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\"><profiles>\n"
-      "<participant profile_name=\"tn_foreign_participant\"><rtps><name>foreign</name></rtps></participant>\n"
-      "</profiles></dds>\n");
+      "foreign.xml", profiles_document("<participant profile_name=\"tn_foreign_participant\"><rtps><name>foreign</name>"
+                                       "</rtps></participant>\n"));
   Status s = load_profile_file(path);
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.code(), ErrorCode::kNotFound);
@@ -122,18 +125,11 @@ TEST(Profiles, DomainIdFromOptionsOrEnvironment) {
 }
 
 TEST(Profiles, OptionsLoadFromYaml) {
-  auto node = ConfigNode::parse("domain_id: 17\nprofile_file: /tmp/x.xml\nname: tn-test\n", "dds.yaml");
-  ASSERT_TRUE(node.ok());
-  ParticipantOptions o;
-  ASSERT_TRUE(o.load(*node).ok());
-  EXPECT_TRUE(node->finish().ok());
+  const auto o = tn::test::load_yaml<ParticipantOptions>("domain_id: 17\nprofile_file: /tmp/x.xml\nname: tn-test\n");
   EXPECT_EQ(o.domain_id, 17);
   EXPECT_EQ(o.profile_file, "/tmp/x.xml");
   EXPECT_EQ(o.name, "tn-test");
-  auto bad = ConfigNode::parse("domain_id: 300\n", "dds.yaml");
-  ASSERT_TRUE(bad.ok());
-  ParticipantOptions o2;
-  Status s = o2.load(*bad);
+  const Status s = tn::test::load_yaml_status<ParticipantOptions>("domain_id: 300\n");
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("domain_id"), std::string::npos) << s.message();
 }

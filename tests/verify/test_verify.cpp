@@ -7,6 +7,7 @@
 #include <random>
 
 #include "../common/count_allocations.hpp"
+#include "../common/options_yaml.hpp"
 #include "tn/trajectory/lqmt.hpp"
 #include "tn/trajectory/poly.hpp"
 #include "tn/verify/verify.hpp"
@@ -160,6 +161,19 @@ Piece rolled_pass(PieceKind kind) {
   return quadratic_piece({0, 0, 1.5}, {4, -g * kTs, 0}, {0, g, 0}, 2 * kTs, kind);
 }
 
+// A slot in the wall x = c.x at rolled_pass's t*: two rows of points ±half_width from the path along
+// the rolled body's thin axis z_b = (0, 1, 1)/√2.
+map::PointCloud slot_at_rolled_pass(double half_width) {
+  const Eigen::Vector3d c = rolled_pass(PieceKind::kSE3).position(kTs);
+  const Eigen::Vector3d n = Eigen::Vector3d(0, 1, 1).normalized(), l = Eigen::Vector3d(0, 1, -1).normalized();
+  map::PointCloud cloud;
+  for (double u = -0.5; u <= 0.5; u += 0.01) {
+    cloud.push_back(c + half_width * n + u * l);
+    cloud.push_back(c - half_width * n + u * l);
+  }
+  return cloud;
+}
+
 TEST(Verify, TiltedEllipsoidClipsAPointTheUprightOneMisses) {
   const Piece rolled = rolled_pass(PieceKind::kSE3);
   const Eigen::Vector3d c = rolled.position(kTs);
@@ -182,17 +196,10 @@ TEST(Verify, TiltedEllipsoidClipsAPointTheUprightOneMisses) {
 }
 
 TEST(Verify, TiltedBodyPassesASlotTheSphereWouldHit) {
-  // A slot in the wall x = c.x: two rows of points ±0.19 m from the path along the rolled body's
-  // thin axis n = z_b. The ellipsoid (h + m = 0.12 m) fits; the sphere (0.29 m) does not.
+  // A slot ±0.19 m along the rolled body's thin axis: the ellipsoid (h + m = 0.12 m) fits; the
+  // sphere (0.29 m) does not.
   const Piece rolled = rolled_pass(PieceKind::kSE3);
-  const Eigen::Vector3d c = rolled.position(kTs);
-  const Eigen::Vector3d n = Eigen::Vector3d(0, 1, 1).normalized(), l = Eigen::Vector3d(0, 1, -1).normalized();
-  map::PointCloud cloud;
-  for (double u = -0.5; u <= 0.5; u += 0.01) {
-    cloud.push_back(c + 0.19 * n + u * l);
-    cloud.push_back(c - 0.19 * n + u * l);
-  }
-  const map::PointIndex index(cloud);
+  const map::PointIndex index(slot_at_rolled_pass(0.19));
   const VerifyReport rep = verify(Trajectory({rolled}), index, kVehicle);
   EXPECT_TRUE(rep.ok) << rep.summary();
   EXPECT_LT(rep.min_clearance, 0.0);  // the bounding sphere did overlap the slot's points
@@ -203,26 +210,13 @@ TEST(Verify, TiltedBodyPassesASlotTheSphereWouldHit) {
   EXPECT_EQ(r3.worst->kind, Violation::kCollision);
   EXPECT_NEAR(r3.worst->amount, 0.29 - 0.19, 0.005);
   // A narrower slot (±0.10 m) is too tight even for the rolled ellipsoid.
-  map::PointCloud tight;
-  for (double u = -0.5; u <= 0.5; u += 0.01) {
-    tight.push_back(c + 0.10 * n + u * l);
-    tight.push_back(c - 0.10 * n + u * l);
-  }
-  EXPECT_FALSE(verify(Trajectory({rolled}), map::PointIndex(tight), kVehicle).ok);
+  EXPECT_FALSE(verify(Trajectory({rolled}), map::PointIndex(slot_at_rolled_pass(0.10)), kVehicle).ok);
 }
 
 TEST(Verify, DoesNotAllocateOnceWarm) {
   // The SE3 slot case exercises the radius query buffer; an accepted trajectory builds no message.
-  const Piece rolled = rolled_pass(PieceKind::kSE3);
-  const Eigen::Vector3d c = rolled.position(kTs);
-  const Eigen::Vector3d n = Eigen::Vector3d(0, 1, 1).normalized(), l = Eigen::Vector3d(0, 1, -1).normalized();
-  map::PointCloud cloud;
-  for (double u = -0.5; u <= 0.5; u += 0.01) {
-    cloud.push_back(c + 0.19 * n + u * l);
-    cloud.push_back(c - 0.19 * n + u * l);
-  }
-  const map::PointIndex index(cloud);
-  const Trajectory t({rolled});
+  const map::PointIndex index(slot_at_rolled_pass(0.19));
+  const Trajectory t({rolled_pass(PieceKind::kSE3)});
   ASSERT_TRUE(verify(t, index, kVehicle).ok);  // warm-up
   const long before = tn::test::allocations.load();
   const VerifyReport rep = verify(t, index, kVehicle);
@@ -368,10 +362,7 @@ TEST(Verify, OptionsLoadFromYaml) {
   EXPECT_EQ(o.max_step_m, 0.02);
   EXPECT_FALSE(o.check_limits);
   EXPECT_TRUE(node->finish().ok());
-  auto bad = ConfigNode::parse("max_step: -1\n", "v.yaml");
-  ASSERT_TRUE(bad.ok());
-  VerifierOptions o2;
-  const Status st = o2.load(*bad);
+  const Status st = tn::test::load_yaml_status<VerifierOptions>("max_step: -1\n", "v.yaml");
   EXPECT_FALSE(st.ok());
   EXPECT_NE(st.message().find("max_step"), std::string::npos) << st.message();
 }
