@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -135,5 +136,17 @@ class Flight {
   double along_ = 0.0;
   int scans_ = 0;
 };
+
+/// Counts the HRM cells whose state changed from `before` to `after` (same window placement) by
+/// what they became: turned[0] occupied, [1] free, [2] unknown.
+inline void count_turned(const map::OccupancySnapshot& before, const map::OccupancySnapshot& after,
+                         std::array<std::size_t, 3>& turned) {
+  for (int z = 0; z < after.dims.z(); ++z)
+    for (int y = 0; y < after.dims.y(); ++y)
+      for (int x = 0; x < after.dims.x(); ++x) {
+        const map::CellState was = before.state({x, y, z}), is = after.state({x, y, z});
+        if (was != is) ++turned[is == map::CellState::kOccupied ? 0 : is == map::CellState::kFree ? 1 : 2];
+      }
+}
 
 }  // namespace tn::maptest

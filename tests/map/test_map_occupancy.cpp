@@ -388,13 +388,7 @@ TEST(OccupancySnapshot, MaintainedStateBitsMatchTheLogOdds) {
     m.snapshot_from_log_odds(ref);
     expect_same_snapshot(fast, ref, "scan " + std::to_string(k));
     ASSERT_TRUE(fast.validate().ok()) << fast.validate().to_string();
-    if (k > 0 && prev.origin_cell == fast.origin_cell)
-      for (int z = 0; z < fast.dims.z(); ++z)
-        for (int y = 0; y < fast.dims.y(); ++y)
-          for (int x = 0; x < fast.dims.x(); ++x) {
-            const CellState a = prev.state({x, y, z}), b = fast.state({x, y, z});
-            if (a != b) ++turned[b == CellState::kOccupied ? 0 : b == CellState::kFree ? 1 : 2];
-          }
+    if (k > 0 && prev.origin_cell == fast.origin_cell) maptest::count_turned(prev, fast, turned);
     prev = fast;
   }
   EXPECT_GT(turned[0], 0u);

@@ -12,24 +12,16 @@
 #include <set>
 #include <tuple>
 
+#include "../common/temp_files.hpp"
 #include "tn/map/mesh.hpp"
 
 namespace tn::map {
 namespace {
 
-std::string tmp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tn_map_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
-void write_bytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
+using tn::test::read_bytes;
+using tn::test::write_bytes;
+
+std::string tmp_path(const std::string& name) { return tn::test::temp_dir("tn_map_test_") + "/" + name; }
 
 TEST(Mesh, BoxAndQuadBuilders) {
   const Aabb b{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(2, 1, 3)};
@@ -172,10 +164,7 @@ TEST(Stl, FuzzedInputsNeverCrash) {
       "solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid "
       "a\n";
   for (int i = 0; i < 300; ++i) {
-    std::string s = (i % 2) ? binary : ascii;
-    s.resize(rng() % (s.size() + 1));
-    for (int k = 0; k < 3 && !s.empty(); ++k) s[rng() % s.size()] = static_cast<char>(rng());
-    write_bytes(p, s);
+    write_bytes(p, tn::test::damaged((i % 2) ? binary : ascii, rng, 3));
     auto m = load_stl(p);
     if (m.ok()) {
       EXPECT_TRUE(m->validate().ok());

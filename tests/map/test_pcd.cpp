@@ -11,6 +11,7 @@
 #include <fstream>
 #include <random>
 
+#include "../common/temp_files.hpp"
 #include "tn/map/mesh.hpp"
 #include "tn/map/pcd.hpp"
 #include "tn/mapio/pcd.hpp"
@@ -22,19 +23,10 @@ using mapio::load_obstacles;
 using mapio::load_pcd;
 using mapio::PcdLoadInfo;
 
-std::string tmp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tn_pcd_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
-void write_bytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
+using tn::test::read_bytes;
+using tn::test::write_bytes;
+
+std::string tmp_path(const std::string& name) { return tn::test::temp_dir("tn_pcd_test_") + "/" + name; }
 
 PointCloud random_cloud(std::size_t n) {
   std::mt19937_64 rng(9);
@@ -144,10 +136,7 @@ TEST(Pcd, MalformedFilesGiveClearErrors) {
   // Random damage never crashes.
   std::mt19937_64 rng(1);
   for (int i = 0; i < 200; ++i) {
-    std::string s = (i % 2) ? bytes : abytes;
-    s.resize(rng() % (s.size() + 1));
-    for (int k = 0; k < 2 && !s.empty(); ++k) s[rng() % s.size()] = static_cast<char>(rng());
-    write_bytes(p, s);
+    write_bytes(p, tn::test::damaged((i % 2) ? bytes : abytes, rng, 2));
     auto c = load_pcd(p);
     if (c.ok()) {
       for (const auto& q : *c) EXPECT_TRUE(q.allFinite());

@@ -97,13 +97,7 @@ TEST(PlanningMap, IncrementalEqualsFullRebuildAlongAFlight) {
       slid += !st.full && st.slid;
       removed += st.removed;
       inserted += st.inserted;
-      if (k > 0 && prev.origin_cell == s.origin_cell)
-        for (int z = 0; z < s.dims.z(); ++z)
-          for (int y = 0; y < s.dims.y(); ++y)
-            for (int x = 0; x < s.dims.x(); ++x) {
-              const CellState was = prev.state({x, y, z}), is = s.state({x, y, z});
-              if (was != is) ++turned[is == CellState::kOccupied ? 0 : is == CellState::kFree ? 1 : 2];
-            }
+      if (k > 0 && prev.origin_cell == s.origin_cell) maptest::count_turned(prev, s, turned);
       prev = s;
     }
     EXPECT_EQ(incremental, 27u);

@@ -11,6 +11,7 @@
 #include <map>
 #include <random>
 
+#include "../common/temp_files.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/pcd.hpp"
 #include "tn/map/world.hpp"
@@ -25,15 +26,9 @@ using mapio::PcdLoadInfo;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-std::string tmp_dir() {
-  const auto dir = std::filesystem::temp_directory_path() / ("tn_world_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir.string();
-}
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
+using tn::test::read_bytes;
+
+std::string tmp_dir() { return tn::test::temp_dir("tn_world_test_"); }
 std::string stl_bytes(const TriangleMesh& m, const std::string& name) {
   const std::string p = tmp_dir() + "/" + name;
   EXPECT_TRUE(save_stl(p, m).ok());

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/temp_files.hpp"
 #include "child_process.hpp"
 #include "test_support.hpp"
 #include "tn/transport/participant.hpp"
@@ -23,9 +24,7 @@ using itest::ChildProcess;
 class MissionSend : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("tn_ops_mission_" + std::to_string(::getpid()) + "_" +
-                                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
+    dir_ = tn::test::test_case_dir("tn_ops_mission_");
     domain_ = tt::testing::test_domain(50);
   }
   void TearDown() override {

@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "../common/temp_files.hpp"
 #include "child_process.hpp"
 #include "probe_values.hpp"
 #include "test_support.hpp"
@@ -33,9 +34,7 @@ using itest::ChildProcess;
 class Spy : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("tn_ops_spy_" + std::to_string(::getpid()) + "_" +
-                                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
+    dir_ = tn::test::test_case_dir("tn_ops_spy_");
     domain_ = tt::testing::test_domain(40);
     profile_ = tt::testing::repo_path(tt::kShmProfileFile);
   }

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "../common/temp_files.hpp"
 #include "child_process.hpp"
 #include "test_support.hpp"
 #include "tn/transport/participant.hpp"
@@ -30,9 +31,7 @@ using Child = tn::itest::ChildProcess;  // tests/integration/child_process.hpp
 class Processes : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("tn_transport_proc_" + std::to_string(::getpid()) + "_" +
-                                                     ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
+    dir_ = tn::test::test_case_dir("tn_transport_proc_");
     domain_ = std::to_string(testing::test_domain(50));
     profile_ = testing::repo_path(kShmProfileFile);
     ASSERT_TRUE(std::filesystem::exists(TN_TOOL)) << TN_TOOL;
@@ -46,20 +45,8 @@ class Processes : public ::testing::Test {
     args.insert(args.begin(), {TN_TOOL, "dds"});
     return std::make_unique<Child>(args, path(name + ".out"), path(name + ".err"));
   }
-  /// /dev/shm port files of this test's domain (ports 7400 + 250·domain + [0, 250)).
-  std::vector<std::string> domain_shm_files() const {
-    std::vector<std::string> out;
-    const int base = 7400 + 250 * std::stoi(domain_);
-    std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
-      const std::string n = e.path().filename().string();
-      const auto pos = n.find("fastrtps_port");
-      if (pos == std::string::npos) continue;
-      const int port = std::atoi(n.c_str() + pos + 13);
-      if (port >= base && port < base + 250) out.push_back(n);
-    }
-    return out;
-  }
+  /// /dev/shm port files of this test's domain.
+  std::vector<std::string> domain_shm_files() const { return testing::domain_shm_files(std::stoi(domain_)); }
 
   std::filesystem::path dir_;
   std::string domain_;

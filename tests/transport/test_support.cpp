@@ -9,10 +9,8 @@
 
 namespace tn::transport::testing {
 
-namespace {
-/// True if /dev/shm holds Fast DDS port files of `domain` (ports 7400 + 250·domain + [0, 250)),
-/// i.e. some process (another test run) is using that domain right now.
-bool domain_in_use(int domain) {
+std::vector<std::string> domain_shm_files(int domain) {
+  std::vector<std::string> out;
   const int base = 7400 + 250 * domain;
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
@@ -20,11 +18,10 @@ bool domain_in_use(int domain) {
     const auto pos = n.find("fastrtps_port");
     if (pos == std::string::npos) continue;
     const int port = std::atoi(n.c_str() + pos + 13);
-    if (port >= base && port < base + 250) return true;
+    if (port >= base && port < base + 250) out.push_back(n);
   }
-  return false;
+  return out;
 }
-}  // namespace
 
 int test_domain(int offset) {
   // Start from the pid so parallel test processes spread out, then skip domains in use.
@@ -32,7 +29,7 @@ int test_domain(int offset) {
   const int start = static_cast<int>((static_cast<long>(::getpid()) * 7 + offset) % kCount);
   for (int i = 0; i < kCount; ++i) {
     const int d = kFirst + (start + i) % kCount;
-    if (!domain_in_use(d)) return d;
+    if (domain_shm_files(d).empty()) return d;
   }
   return kFirst + start;
 }
