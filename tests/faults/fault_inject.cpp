@@ -25,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "../common/flag_pairs.hpp"
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
 #include "tn/transport/shutdown.hpp"
@@ -50,21 +51,16 @@ int main(int argc, char** argv) {
   double each_s = 1.5;
   tt::ParticipantOptions po;
   po.name = "fault-inject";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) return bad("flag " + a + " needs a value");
-    const std::string v = argv[++i];
+  const std::string flags = tn::test::parse_flag_pairs(argc, argv, po, [&](const std::string& a, const std::string& v) {
     if (a == "--inject")
       list = v;
     else if (a == "--each-s")
       each_s = std::atof(v.c_str());
-    else if (a == "--profile")
-      po.profile_file = v;
-    else if (a == "--domain")
-      po.domain_id = std::atoi(v.c_str());
     else
-      return bad("unknown flag " + a);
-  }
+      return false;
+    return true;
+  });
+  if (!flags.empty()) return bad(flags);
   if (!(each_s > 0 && each_s <= 60)) return bad("--each-s must be in (0, 60]");
   std::vector<std::string> kinds;
   if (list.empty()) {

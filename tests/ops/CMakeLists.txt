@@ -27,28 +27,33 @@ tn_add_gtest(test_ops_file_watch SOURCES test_file_watch.cpp DEPS tn::core LABEL
 
 tn_add_gtest(test_ops_spy_unit SOURCES test_spy_unit.cpp DEPS tn::transport LABELS unit TIMEOUT 30)
 
-tn_add_gtest(test_ops_spy
-  SOURCES test_spy.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-  DEPS tn::transport yaml-cpp
-  LABELS integration
-  TIMEOUT 120)
-target_include_directories(test_ops_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
-                                                ${PROJECT_SOURCE_DIR}/tests/integration)
-add_dependencies(test_ops_spy tn ops_probe_pub)
-target_compile_definitions(test_ops_spy PRIVATE TN_TOOL="$<TARGET_FILE:tn>"
-                                                TN_PROBE_PUB="$<TARGET_FILE:ops_probe_pub>")
-set_tests_properties(test_ops_spy PROPERTIES RUN_SERIAL TRUE)
+# A multi-process test on the bus (label integration, run alone) with tests/transport's
+# test_support.cpp and tests/integration's headers. PROGRAMS: MACRO=target pairs, each target
+# built first and its path compiled in as the string MACRO; BUILDS: more targets built first.
+function(tn_ops_process_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;PROGRAMS;BUILDS" ${ARGN})
+  tn_add_gtest(${name}
+    SOURCES ${ARG_SOURCES} ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
+    DEPS tn::transport ${ARG_DEPS}
+    LABELS integration
+    TIMEOUT ${ARG_TIMEOUT})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport ${PROJECT_SOURCE_DIR}/tests/integration)
+  foreach(program ${ARG_PROGRAMS})
+    string(REPLACE "=" ";" macro_target ${program})
+    list(GET macro_target 0 macro)
+    list(GET macro_target 1 target)
+    add_dependencies(${name} ${target})
+    target_compile_definitions(${name} PRIVATE "${macro}=\"$<TARGET_FILE:${target}>\"")
+  endforeach()
+  if(ARG_BUILDS)
+    add_dependencies(${name} ${ARG_BUILDS})
+  endif()
+  set_tests_properties(${name} PROPERTIES RUN_SERIAL TRUE)
+endfunction()
 
-tn_add_gtest(test_ops_mission
-  SOURCES test_mission.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-  DEPS tn::transport yaml-cpp
-  LABELS integration
-  TIMEOUT 120)
-target_include_directories(test_ops_mission PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
-                                                    ${PROJECT_SOURCE_DIR}/tests/integration)
-add_dependencies(test_ops_mission tn)
-target_compile_definitions(test_ops_mission PRIVATE TN_TOOL="$<TARGET_FILE:tn>")
-set_tests_properties(test_ops_mission PROPERTIES RUN_SERIAL TRUE)
+tn_ops_process_test(test_ops_spy SOURCES test_spy.cpp DEPS yaml-cpp TIMEOUT 120
+                    PROGRAMS TN_TOOL=tn TN_PROBE_PUB=ops_probe_pub)
+tn_ops_process_test(test_ops_mission SOURCES test_mission.cpp DEPS yaml-cpp TIMEOUT 120 PROGRAMS TN_TOOL=tn)
 
 # systemd units (config/systemd): `systemd-analyze verify` with the paths pointing into this build.
 if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tracker)
@@ -76,46 +81,19 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
   set_tests_properties(test_ops_journal_priority PROPERTIES LABELS integration TIMEOUT 60 RUN_SERIAL TRUE)
 
   # sd_notify READY / WATCHDOG (and the SIGUSR2 stall) against a NOTIFY_SOCKET the test owns.
-  tn_add_gtest(test_ops_notify
-    SOURCES test_notify.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport
-    LABELS integration
-    TIMEOUT 180)
-  target_include_directories(test_ops_notify PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
-                                                     ${PROJECT_SOURCE_DIR}/tests/integration)
-  add_dependencies(test_ops_notify tn-driver tn-mapper tn-planner tn-tracker)
-  target_compile_definitions(test_ops_notify PRIVATE TN_DRIVER="$<TARGET_FILE:tn-driver>"
-                             TN_MAPPER="$<TARGET_FILE:tn-mapper>" TN_PLANNER="$<TARGET_FILE:tn-planner>"
-                             TN_TRACKER="$<TARGET_FILE:tn-tracker>")
-  set_tests_properties(test_ops_notify PROPERTIES RUN_SERIAL TRUE)
+  tn_ops_process_test(test_ops_notify SOURCES test_notify.cpp TIMEOUT 180
+                      PROGRAMS TN_DRIVER=tn-driver TN_MAPPER=tn-mapper TN_PLANNER=tn-planner TN_TRACKER=tn-tracker)
 
   # DDS Security: real daemons with scripts/make_certs.sh credentials against sec_probe attackers,
   # the spy identity, a secure tn fly.
   tn_add_executable(ops_sec_probe SOURCES sec_probe.cpp DEPS tn::transport)
-  tn_add_gtest(test_ops_dds_security
-    SOURCES test_dds_security.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport
-    LABELS integration
-    TIMEOUT 400)
-  target_include_directories(test_ops_dds_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
-                                                           ${PROJECT_SOURCE_DIR}/tests/integration)
-  add_dependencies(test_ops_dds_security tn tn-driver tn-mapper tn-planner tn-tracker ops_sec_probe)
-  target_compile_definitions(test_ops_dds_security PRIVATE TN_TOOL="$<TARGET_FILE:tn>" TN_DRIVER="$<TARGET_FILE:tn-driver>"
-                             TN_PLANNER="$<TARGET_FILE:tn-planner>" TN_TRACKER="$<TARGET_FILE:tn-tracker>"
-                             TN_SEC_PROBE="$<TARGET_FILE:ops_sec_probe>")
-  set_tests_properties(test_ops_dds_security PROPERTIES RUN_SERIAL TRUE)
+  tn_ops_process_test(test_ops_dds_security SOURCES test_dds_security.cpp TIMEOUT 400
+                      PROGRAMS TN_TOOL=tn TN_DRIVER=tn-driver TN_PLANNER=tn-planner TN_TRACKER=tn-tracker
+                               TN_SEC_PROBE=ops_sec_probe BUILDS tn-mapper)
 
   # tn-planner's watchdog while a (5 s, debug-delayed) plan runs; the test plays clock, odometry, map.
-  tn_add_gtest(test_ops_planner_watchdog
-    SOURCES test_planner_watchdog.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport
-    LABELS integration
-    TIMEOUT 180)
-  target_include_directories(test_ops_planner_watchdog PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
-                                                               ${PROJECT_SOURCE_DIR}/tests/integration)
-  add_dependencies(test_ops_planner_watchdog tn-planner)
-  target_compile_definitions(test_ops_planner_watchdog PRIVATE TN_PLANNER="$<TARGET_FILE:tn-planner>")
-  set_tests_properties(test_ops_planner_watchdog PROPERTIES RUN_SERIAL TRUE)
+  tn_ops_process_test(test_ops_planner_watchdog SOURCES test_planner_watchdog.cpp TIMEOUT 180
+                      PROGRAMS TN_PLANNER=tn-planner)
 endif()
 
 # docker/Dockerfile, checked statically (no Docker engine on these machines).

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "../common/flag_pairs.hpp"
 #include "probe_values.hpp"
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
@@ -53,10 +54,7 @@ int main(int argc, char** argv) {
   long count = 0;
   tn::transport::ParticipantOptions po;
   po.name = "ops-probe-pub";
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (i + 1 >= argc) return bad("flag " + a + " needs a value");
-    const std::string v = argv[++i];
+  const std::string flags = tn::test::parse_flag_pairs(argc, argv, po, [&](const std::string& a, const std::string& v) {
     if (a == "--topic")
       topic = v;
     else if (a == "--rate-hz")
@@ -65,13 +63,11 @@ int main(int argc, char** argv) {
       count = std::atol(v.c_str());
     else if (a == "--qos")
       qos = v;
-    else if (a == "--profile")
-      po.profile_file = v;
-    else if (a == "--domain")
-      po.domain_id = std::atoi(v.c_str());
     else
-      return bad("unknown flag " + a);
-  }
+      return false;
+    return true;
+  });
+  if (!flags.empty()) return bad(flags);
   if (topic.empty()) return bad("--topic is required");
   if (!(rate_hz > 0 && rate_hz <= 10000)) return bad("--rate-hz must be in (0, 10000]");
   if (qos != "state" && qos != "sensor") return bad("--qos must be state or sensor");

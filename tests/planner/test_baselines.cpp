@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "../common/mesh_contacts.hpp"
+#include "../common/repo_configs.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
@@ -23,17 +24,9 @@ using tn::planner::PlannerOptions;
 using tn::planner::PlanResult;
 
 struct Fixture {
-  tn::VehicleConfig vehicle;
-  PlannerOptions options;
-  explicit Fixture(Method m) {
-    auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
-    EXPECT_TRUE(v.ok()) << v.status().message();
-    if (v) vehicle = *v;
-    auto o = tn::planner::load_planner_options(std::string(TN_SOURCE_DIR) + "/config/planner.yaml");
-    EXPECT_TRUE(o.ok()) << o.status().message();
-    if (o) options = *o;
-    options.method = m;
-  }
+  tn::VehicleConfig vehicle = tn::test::repo_vehicle();
+  PlannerOptions options = tn::test::repo_planner_options();
+  explicit Fixture(Method m) { options.method = m; }
   PlanResult plan(const tn::map::World& w) {
     auto maps = tn::map::build_dual_map(tn::map::sample_surface(w.mesh, 0.05), w.bounds, vehicle, options.map);
     EXPECT_TRUE(maps.ok()) << maps.status().message();

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "../common/mesh_contacts.hpp"
+#include "../common/repo_configs.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/dual_map.hpp"
 #include "tn/map/mesh.hpp"
@@ -26,16 +27,8 @@ using tn::planner::PlannerOptions;
 using tn::planner::PlanResult;
 
 struct Fixture {
-  tn::VehicleConfig vehicle;
-  PlannerOptions options;
-  Fixture() {
-    auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
-    EXPECT_TRUE(v.ok()) << v.status().message();
-    if (v) vehicle = *v;
-    auto o = tn::planner::load_planner_options(std::string(TN_SOURCE_DIR) + "/config/planner.yaml");
-    EXPECT_TRUE(o.ok()) << o.status().message();
-    if (o) options = *o;
-  }
+  tn::VehicleConfig vehicle = tn::test::repo_vehicle();
+  PlannerOptions options = tn::test::repo_planner_options();
   PlanResult plan(const tn::map::TriangleMesh& mesh, const tn::map::Aabb& bounds, const Vector3d& a,
                   const Vector3d& b) {
     const auto cloud = tn::map::sample_surface(mesh, 0.05);

@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 
+#include "../common/repo_configs.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/occupancy.hpp"
 #include "tn/planner/planner_node.hpp"
@@ -106,12 +107,8 @@ struct World {
   }());
 
   explicit World(double opening = 1.4, double yc = 0.0) : boxes(corridor(opening, yc)) {
-    auto v = tn::load_vehicle_config(std::string(TN_SOURCE_DIR) + "/config/vehicle.yaml");
-    EXPECT_TRUE(v.ok()) << v.status().message();
-    if (v) vehicle = *v;
-    auto p = tn::planner::load_planner_options(std::string(TN_SOURCE_DIR) + "/config/planner.yaml");
-    EXPECT_TRUE(p.ok()) << p.status().message();
-    if (p) planner = *p;
+    vehicle = tn::test::repo_vehicle();
+    planner = tn::test::repo_planner_options();
     // Deterministic race: the opening is wide enough for the sphere, so the LRS decides.
     planner.search.mode = tn::search::SearchMode::kInterleaved;
     auto moved = map.slide_to(Vector3d(5.5, 0, 1.5));
@@ -1066,30 +1063,22 @@ TEST(Mission, BadFilesAreRejectedNamingFileLineAndField) {
   EXPECT_EQ(ok->waypoints.size(), 2u);
   EXPECT_DOUBLE_EQ(ok->speed_limit_mps, 2.0);
 
-  auto bad = tn::planner::parse_mission("waypoints:\n  - {p: [1, 2, 3]}\n  - {p: [4, 5]}\n", "bad.yaml");
-  ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.status().message().find("bad.yaml:3"), std::string::npos) << bad.status().message();
-  EXPECT_NE(bad.status().message().find("waypoints[1].p"), std::string::npos) << bad.status().message();
-
-  auto nan = tn::planner::parse_mission("waypoints:\n  - {p: [1, .nan, 3]}\n", "nan.yaml");
-  ASSERT_FALSE(nan.ok());
-  EXPECT_NE(nan.status().message().find("nan.yaml:2"), std::string::npos) << nan.status().message();
-  EXPECT_NE(nan.status().message().find("waypoints[0].p"), std::string::npos) << nan.status().message();
-
-  auto speed = tn::planner::parse_mission("speed_limit: -1\nwaypoints:\n  - {p: [1, 2, 3]}\n", "s.yaml");
-  ASSERT_FALSE(speed.ok());
-  EXPECT_NE(speed.status().message().find("s.yaml:1"), std::string::npos) << speed.status().message();
-  EXPECT_NE(speed.status().message().find("speed_limit"), std::string::npos) << speed.status().message();
-
-  auto unknown = tn::planner::parse_mission("waypoints:\n  - {p: [1, 2, 3], speed: 2}\n", "u.yaml");
-  ASSERT_FALSE(unknown.ok());
-  EXPECT_NE(unknown.status().message().find("u.yaml:2"), std::string::npos) << unknown.status().message();
-  EXPECT_NE(unknown.status().message().find("waypoints[0].speed"), std::string::npos) << unknown.status().message();
-
-  auto none = tn::planner::parse_mission("name: x\n", "n.yaml");
-  ASSERT_FALSE(none.ok());
-  EXPECT_NE(none.status().message().find("n.yaml"), std::string::npos);
-  EXPECT_NE(none.status().message().find("waypoints"), std::string::npos) << none.status().message();
+  // Each bad file: its text, its name, and what the message must name (file[:line], then the field).
+  struct Bad {
+    const char *text, *file, *where, *field;
+  };
+  for (const Bad& c : {
+           Bad{"waypoints:\n  - {p: [1, 2, 3]}\n  - {p: [4, 5]}\n", "bad.yaml", "bad.yaml:3", "waypoints[1].p"},
+           Bad{"waypoints:\n  - {p: [1, .nan, 3]}\n", "nan.yaml", "nan.yaml:2", "waypoints[0].p"},
+           Bad{"speed_limit: -1\nwaypoints:\n  - {p: [1, 2, 3]}\n", "s.yaml", "s.yaml:1", "speed_limit"},
+           Bad{"waypoints:\n  - {p: [1, 2, 3], speed: 2}\n", "u.yaml", "u.yaml:2", "waypoints[0].speed"},
+           Bad{"name: x\n", "n.yaml", "n.yaml", "waypoints"},
+       }) {
+    auto bad = tn::planner::parse_mission(c.text, c.file);
+    ASSERT_FALSE(bad.ok()) << c.text;
+    EXPECT_NE(bad.status().message().find(c.where), std::string::npos) << bad.status().message();
+    EXPECT_NE(bad.status().message().find(c.field), std::string::npos) << bad.status().message();
+  }
 
   auto missing = tn::planner::load_mission("/nonexistent/mission.yaml");
   ASSERT_FALSE(missing.ok());
