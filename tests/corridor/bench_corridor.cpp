@@ -62,12 +62,12 @@ const PointIndex& gap_cloud() {
   return idx;
 }
 
-void BM_PointCorridor(benchmark::State& state) {
-  const PointIndex& idx = random_cloud();
-  CorridorBuilder b;
+/// The timed loop of one corridor build, with its obstacle points considered and planes kept.
+template <class Build>
+void build_repeatedly(benchmark::State& state, Build build) {
   int planes = 0, considered = 0;
   for (auto _ : state) {
-    auto r = b.point(Eigen::Vector3d::Zero(), idx);
+    auto r = build();
     if (!r.ok() || !r->seed_inside) {
       state.SkipWithError("corridor failed");
       return;
@@ -79,24 +79,18 @@ void BM_PointCorridor(benchmark::State& state) {
   state.counters["points"] = considered;
   state.counters["planes"] = planes;
 }
+
+void BM_PointCorridor(benchmark::State& state) {
+  const PointIndex& idx = random_cloud();
+  CorridorBuilder b;
+  build_repeatedly(state, [&] { return b.point(Eigen::Vector3d::Zero(), idx); });
+}
 BENCHMARK(BM_PointCorridor)->Unit(benchmark::kMicrosecond);
 
 void BM_LineCorridor(benchmark::State& state) {
   const PointIndex& idx = gap_cloud();
   CorridorBuilder b;
-  int planes = 0, considered = 0;
-  for (auto _ : state) {
-    auto r = b.line(Eigen::Vector3d(-0.6, 0, 0.05), Eigen::Vector3d(0.6, 0, -0.05), idx);
-    if (!r.ok() || !r->seed_inside) {
-      state.SkipWithError("corridor failed");
-      return;
-    }
-    planes = r->num_obstacle_planes;
-    considered = r->num_obstacles_considered;
-    benchmark::DoNotOptimize(r);
-  }
-  state.counters["points"] = considered;
-  state.counters["planes"] = planes;
+  build_repeatedly(state, [&] { return b.line(Eigen::Vector3d(-0.6, 0, 0.05), Eigen::Vector3d(0.6, 0, -0.05), idx); });
 }
 BENCHMARK(BM_LineCorridor)->Unit(benchmark::kMicrosecond);
 

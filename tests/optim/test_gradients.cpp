@@ -30,6 +30,18 @@ OptimOptions only(Term t) {
   return o;
 }
 
+/// The SE(3) slot with free (optimised) end states starting off rest.
+OptimProblem free_ends_slot() {
+  OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
+  p.free_head_vaj = true;
+  p.free_tail_vaj = true;
+  p.head.v = Eigen::Vector3d(1.0, 0.2, 0.0);
+  p.head.a = Eigen::Vector3d(0.5, -0.3, 1.0);
+  p.tail.j = Eigen::Vector3d(2.0, 1.0, -1.0);
+  p.initial_durations = Eigen::VectorXd::Constant(3, 0.6);
+  return p;
+}
+
 /// Tight limits so that every penalty is active somewhere.
 void tighten(OptimProblem& p) {
   p.v_max = 1.0;
@@ -101,13 +113,7 @@ TEST(Gradients, SE3EveryTermSlot) {
 }
 
 TEST(Gradients, SE3FreeEndsAndMovingBoundaries) {
-  OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
-  p.free_head_vaj = true;
-  p.free_tail_vaj = true;
-  p.head.v = Eigen::Vector3d(1.0, 0.2, 0.0);
-  p.head.a = Eigen::Vector3d(0.5, -0.3, 1.0);
-  p.tail.j = Eigen::Vector3d(2.0, 1.0, -1.0);
-  p.initial_durations = Eigen::VectorXd::Constant(3, 0.6);
+  OptimProblem p = free_ends_slot();
   run_all_terms(p, "SE3-free");
 }
 
@@ -130,13 +136,7 @@ namespace tn::optim {
 namespace {
 // Per-sample penalty weights and the free-end-state regularisation (planner settings).
 TEST(Gradients, SE3PerSamplePenaltiesAndEndRegularisation) {
-  OptimProblem p = test::SlotScene().problem(traj::PieceKind::kSE3);
-  p.free_head_vaj = true;
-  p.free_tail_vaj = true;
-  p.head.v = Eigen::Vector3d(1.0, 0.2, 0.0);
-  p.head.a = Eigen::Vector3d(0.5, -0.3, 1.0);
-  p.tail.j = Eigen::Vector3d(2.0, 1.0, -1.0);
-  p.initial_durations = Eigen::VectorXd::Constant(3, 0.6);
+  OptimProblem p = free_ends_slot();
   tighten(p);
   for (Term t : {kCorridor, kVel, kRate, kAll}) {
     OptimOptions o = only(t);

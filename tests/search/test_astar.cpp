@@ -27,12 +27,13 @@ VoxelGrid random_grid(std::mt19937& rng, double density, Index3* dims_out = null
   return g;
 }
 
-// Brute-force Dijkstra with the same fixed-point 26-connected costs, inside `w`.
-std::int64_t dijkstra(const VoxelGrid& g, const Index3& s, const Index3& t, const IndexBox& w) {
-  constexpr std::int64_t kInf = std::numeric_limits<std::int64_t>::max();
-  if (!w.contains(s) || !w.contains(t) || g.occupied(s) || g.occupied(t)) return -1;
-  std::vector<std::int64_t> dist(g.num_cells(), kInf);
-  using Item = std::pair<std::int64_t, std::size_t>;
+// Brute-force Dijkstra inside `w` with `step(m)` the cost of the move m; `inf` where t is unreachable.
+template <class Cost, class Step>
+Cost dijkstra_with(const VoxelGrid& g, const Index3& s, const Index3& t, const IndexBox& w, Step step) {
+  constexpr Cost kInf = std::numeric_limits<Cost>::has_infinity ? std::numeric_limits<Cost>::infinity()
+                                                                : std::numeric_limits<Cost>::max();
+  std::vector<Cost> dist(g.num_cells(), kInf);
+  using Item = std::pair<Cost, std::size_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> q;
   dist[g.linear(s)] = 0;
   q.push({0, g.linear(s)});
@@ -44,33 +45,7 @@ std::int64_t dijkstra(const VoxelGrid& g, const Index3& s, const Index3& t, cons
     for (const Index3& m : neighbour_moves()) {
       const Index3 n = c + m;
       if (!w.contains(n) || g.occupied(n)) continue;
-      const std::int64_t nd = d + AStar::kStepCost[m.cwiseAbs().sum() - 1];
-      if (nd < dist[g.linear(n)]) {
-        dist[g.linear(n)] = nd;
-        q.push({nd, g.linear(n)});
-      }
-    }
-  }
-  return dist[g.linear(t)] == kInf ? -1 : dist[g.linear(t)];
-}
-
-// The same with real-valued costs (1, sqrt 2, sqrt 3), in cell edges.
-double dijkstra_real(const VoxelGrid& g, const Index3& s, const Index3& t, const IndexBox& w) {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<double> dist(g.num_cells(), kInf);
-  using Item = std::pair<double, std::size_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> q;
-  dist[g.linear(s)] = 0;
-  q.push({0, g.linear(s)});
-  while (!q.empty()) {
-    auto [d, l] = q.top();
-    q.pop();
-    if (d != dist[l]) continue;
-    const Index3 c = g.unlinear(l);
-    for (const Index3& m : neighbour_moves()) {
-      const Index3 n = c + m;
-      if (!w.contains(n) || g.occupied(n)) continue;
-      const double nd = d + std::sqrt(static_cast<double>(m.cwiseAbs().sum()));
+      const Cost nd = d + step(m);
       if (nd < dist[g.linear(n)]) {
         dist[g.linear(n)] = nd;
         q.push({nd, g.linear(n)});
@@ -78,6 +53,20 @@ double dijkstra_real(const VoxelGrid& g, const Index3& s, const Index3& t, const
     }
   }
   return dist[g.linear(t)];
+}
+
+// With the same fixed-point 26-connected costs as AStar; -1 where unreachable.
+std::int64_t dijkstra(const VoxelGrid& g, const Index3& s, const Index3& t, const IndexBox& w) {
+  if (!w.contains(s) || !w.contains(t) || g.occupied(s) || g.occupied(t)) return -1;
+  const std::int64_t d =
+      dijkstra_with<std::int64_t>(g, s, t, w, [](const Index3& m) { return AStar::kStepCost[m.cwiseAbs().sum() - 1]; });
+  return d == std::numeric_limits<std::int64_t>::max() ? -1 : d;
+}
+
+// The same with real-valued costs (1, sqrt 2, sqrt 3), in cell edges.
+double dijkstra_real(const VoxelGrid& g, const Index3& s, const Index3& t, const IndexBox& w) {
+  return dijkstra_with<double>(g, s, t, w,
+                               [](const Index3& m) { return std::sqrt(static_cast<double>(m.cwiseAbs().sum())); });
 }
 
 Index3 random_cell(std::mt19937& rng, const Index3& d) {

@@ -12,20 +12,26 @@
 namespace tn::traj {
 namespace {
 
-PlanRecord random_record(std::mt19937_64& rng, int pieces) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::uniform_int_distribution<int> ex(-12, 6);
-  const auto val = [&] { return u(rng) * std::pow(10.0, ex(rng)); };
+/// A successful plan's record with the body and limits of config/vehicle.yaml and no pieces yet.
+PlanRecord ok_record() {
   PlanRecord rec;
   rec.ok = true;
-  rec.planning_time_s = std::abs(val());
-  rec.map_build_s = std::abs(val());
-  for (const char* s : {"lqmt", "search", "corridor", "se3", "r3", "verify"}) rec.timing_s[s] = std::abs(val());
   rec.radius = 0.25;
   rec.half_height = 0.08;
   rec.v_max = 6.0;
   rec.a_max = 20.0;
   rec.j_max = 100.0;
+  return rec;
+}
+
+PlanRecord random_record(std::mt19937_64& rng, int pieces) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> ex(-12, 6);
+  const auto val = [&] { return u(rng) * std::pow(10.0, ex(rng)); };
+  PlanRecord rec = ok_record();
+  rec.planning_time_s = std::abs(val());
+  rec.map_build_s = std::abs(val());
+  for (const char* s : {"lqmt", "search", "corridor", "se3", "r3", "verify"}) rec.timing_s[s] = std::abs(val());
   rec.method = "mr-search";
   for (int i = 0; i < pieces; ++i) {
     Piece p;
@@ -102,15 +108,9 @@ TEST(PlanJson, BlocksRoundTripAndBadBlocksAreRejected) {
 }
 
 TEST(PlanJson, LayoutMatchesTheDocumentedFormat) {
-  PlanRecord rec;
-  rec.ok = true;
+  PlanRecord rec = ok_record();
   rec.planning_time_s = 0.0123;
   rec.map_build_s = 0.05;
-  rec.radius = 0.25;
-  rec.half_height = 0.08;
-  rec.v_max = 6.0;
-  rec.a_max = 20.0;
-  rec.j_max = 100.0;
   Piece p;
   p.duration = 0.42;
   rec.traj.append(p);
@@ -186,13 +186,7 @@ void PrintTo(const BadCase& c, std::ostream* os) { *os << c.what; }
 class PlanJsonMalformed : public ::testing::TestWithParam<BadCase> {};
 
 std::string good_text() {
-  PlanRecord rec;
-  rec.ok = true;
-  rec.radius = 0.25;
-  rec.half_height = 0.08;
-  rec.v_max = 6;
-  rec.a_max = 20;
-  rec.j_max = 100;
+  PlanRecord rec = ok_record();
   Piece p;
   p.duration = 0.5;
   for (int a = 0; a < 3; ++a)

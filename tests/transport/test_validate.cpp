@@ -134,19 +134,25 @@ TEST(Validate, MapSurfaceHoldsThreeOctetsPerOccupiedCell) {
   expect_invalid(bad, "tn/map", "high_res_surface[4]");
 }
 
-// A mapper snapshot with surface points survives to_msg / from_msg exactly.
-TEST(MapMsg, SnapshotWithSurfaceRoundTrips) {
+// A mapper's snapshot (4 × 4 × 2 m at 0.1 / 0.25 m) after one scan of a wall: it has surface points.
+map::OccupancySnapshot wall_snapshot() {
   map::OccupancyOptions o;
   o.window_size_m = Eigen::Vector3d(4, 4, 2);
   o.resolution_m = 0.1;
   o.lrm_resolution_m = 0.25;
   auto occ = map::OccupancyMap::create(o);
-  ASSERT_TRUE(occ.ok());
+  EXPECT_TRUE(occ.ok());
+  if (!occ.ok()) return {};
   map::PointCloud wall;
   for (int i = 0; i < 40; ++i)
     for (int j = 0; j < 20; ++j) wall.emplace_back(1.234, -1.0 + 0.05 * i + 0.013, -0.5 + 0.05 * j + 0.007);
-  ASSERT_TRUE(occ->insert_scan(Eigen::Vector3d(-1, 0, 0), wall, 5).ok());
-  const map::OccupancySnapshot s = occ->snapshot();
+  EXPECT_TRUE(occ->insert_scan(Eigen::Vector3d(-1, 0, 0), wall, 5).ok());
+  return occ->snapshot();
+}
+
+// A mapper snapshot with surface points survives to_msg / from_msg exactly.
+TEST(MapMsg, SnapshotWithSurfaceRoundTrips) {
+  const map::OccupancySnapshot s = wall_snapshot();
   ASSERT_FALSE(s.surface.empty());
   tn_msgs::OccupancyMap msg;
   ASSERT_TRUE(to_msg(s, 1, Eigen::Vector3d::Zero(), msg).ok());
@@ -161,18 +167,8 @@ TEST(MapMsg, SnapshotWithSurfaceRoundTrips) {
 // sizes is refused naming the field, and the same snapshot then converts the next good message
 // exactly as a fresh one.
 TEST(MapMsg, ConversionIntoAKeptSnapshotRefusesWrongSizes) {
-  map::OccupancyOptions o;
-  o.window_size_m = Eigen::Vector3d(4, 4, 2);
-  o.resolution_m = 0.1;
-  o.lrm_resolution_m = 0.25;
-  auto occ = map::OccupancyMap::create(o);
-  ASSERT_TRUE(occ.ok());
-  map::PointCloud wall;
-  for (int i = 0; i < 40; ++i)
-    for (int j = 0; j < 20; ++j) wall.emplace_back(1.234, -1.0 + 0.05 * i + 0.013, -0.5 + 0.05 * j + 0.007);
-  ASSERT_TRUE(occ->insert_scan(Eigen::Vector3d(-1, 0, 0), wall, 5).ok());
   tn_msgs::OccupancyMap msg;
-  ASSERT_TRUE(to_msg(occ->snapshot(), 1, Eigen::Vector3d::Zero(), msg).ok());
+  ASSERT_TRUE(to_msg(wall_snapshot(), 1, Eigen::Vector3d::Zero(), msg).ok());
   map::OccupancySnapshot kept;
   for (int field = 0; field < 3; ++field) {
     auto bad = msg;
