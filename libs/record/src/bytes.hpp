@@ -40,6 +40,14 @@ inline void put_string_map(Bytes& b, const std::map<std::string, std::string>& m
     put_string(b, v);
   }
 }
+/// A u32 byte length, then (u16 key, u64 value) pairs: Statistics' and ChunkIndex's maps.
+inline void put_u16_u64_map(Bytes& b, const std::map<std::uint16_t, std::uint64_t>& m) {
+  put_u32(b, static_cast<std::uint32_t>(m.size() * 10));
+  for (const auto& [k, v] : m) {
+    put_u16(b, k);
+    put_u64(b, v);
+  }
+}
 /// Overwrites 8 bytes at `at` (a length placeholder).
 inline void patch_u64(Bytes& b, std::size_t at, std::uint64_t v) {
   for (int i = 0; i < 8; ++i) b[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
@@ -108,6 +116,16 @@ class Parser {
     if (!sub.ok()) fail(field);
     pos_ += len;
     return m;
+  }
+  /// The map put_u16_u64_map writes, into `m`; false (with ok() still true) when its length is not a
+  /// multiple of 10 bytes.
+  bool u16_u64_map(const char* field, std::map<std::uint16_t, std::uint64_t>& m) {
+    std::size_t len = 0;
+    const std::uint8_t* d = block32(field, len);
+    if (!ok()) return true;
+    if (len % 10 != 0) return false;
+    for (std::size_t i = 0; i < len; i += 10) m[get_u16(d + i)] = get_u64(d + i + 2);
+    return true;
   }
   /// A u32-length-prefixed block; returns its start and length.
   const std::uint8_t* block32(const char* field, std::size_t& len) {

@@ -29,6 +29,25 @@ Codec& codec() {
   return c;
 }
 
+/// A Schema or Channel record's fields, in file order (check p.ok() after).
+Schema parse_schema(Parser& p) {
+  Schema s;
+  s.id = p.u16("id");
+  s.name = p.string("name");
+  s.encoding = p.string("encoding");
+  s.data = p.string("data");
+  return s;
+}
+Channel parse_channel(Parser& p) {
+  Channel c;
+  c.id = p.u16("id");
+  c.schema_id = p.u16("schema_id");
+  c.topic = p.string("topic");
+  c.message_encoding = p.string("message_encoding");
+  c.metadata = p.string_map("metadata");
+  return c;
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<Reader>> Reader::open(const std::string& path) {
@@ -115,11 +134,7 @@ Expected<bool> Reader::read_record(std::uint8_t& op, std::vector<std::uint8_t>& 
 
 Status Reader::take_schema(const std::uint8_t* b, std::size_t n, std::uint64_t at) {
   Parser p(b, n);
-  Schema s;
-  s.id = p.u16("id");
-  s.name = p.string("name");
-  s.encoding = p.string("encoding");
-  s.data = p.string("data");
+  Schema s = parse_schema(p);
   if (!p.ok()) return fail(at, "Schema: " + p.error());
   if (s.id == 0) return Status::Ok();  // invalid by the spec: ignored
   if (auto it = schemas_.find(s.id); it != schemas_.end()) {
@@ -133,12 +148,7 @@ Status Reader::take_schema(const std::uint8_t* b, std::size_t n, std::uint64_t a
 
 Status Reader::take_channel(const std::uint8_t* b, std::size_t n, std::uint64_t at) {
   Parser p(b, n);
-  Channel c;
-  c.id = p.u16("id");
-  c.schema_id = p.u16("schema_id");
-  c.topic = p.string("topic");
-  c.message_encoding = p.string("message_encoding");
-  c.metadata = p.string_map("metadata");
+  Channel c = parse_channel(p);
   if (!p.ok()) return fail(at, "Channel: " + p.error());
   if (c.schema_id != 0 && !schemas_.count(c.schema_id))
     return fail(at,
@@ -336,21 +346,12 @@ Expected<Summary> Reader::read_summary() {
     Parser p(r, n);
     switch (static_cast<Op>(op)) {
       case Op::kSchema: {
-        Schema sc;
-        sc.id = p.u16("id");
-        sc.name = p.string("name");
-        sc.encoding = p.string("encoding");
-        sc.data = p.string("data");
+        Schema sc = parse_schema(p);
         if (p.ok() && sc.id != 0) s.schemas[sc.id] = std::move(sc);
         break;
       }
       case Op::kChannel: {
-        Channel c;
-        c.id = p.u16("id");
-        c.schema_id = p.u16("schema_id");
-        c.topic = p.string("topic");
-        c.message_encoding = p.string("message_encoding");
-        c.metadata = p.string_map("metadata");
+        Channel c = parse_channel(p);
         if (p.ok()) s.channels[c.id] = std::move(c);
         break;
       }
@@ -364,12 +365,8 @@ Expected<Summary> Reader::read_summary() {
         st.chunk_count = p.u32("chunk_count");
         st.message_start_time = p.u64("message_start_time");
         st.message_end_time = p.u64("message_end_time");
-        std::size_t ml = 0;
-        const std::uint8_t* m = p.block32("channel_message_counts", ml);
-        if (p.ok()) {
-          if (ml % 10 != 0) return fail(at, "Statistics: channel_message_counts is not a list of (u16, u64)");
-          for (std::size_t i = 0; i < ml; i += 10) st.channel_message_counts[get_u16(m + i)] = get_u64(m + i + 2);
-        }
+        if (!p.u16_u64_map("channel_message_counts", st.channel_message_counts))
+          return fail(at, "Statistics: channel_message_counts is not a list of (u16, u64)");
         s.statistics = std::move(st);
         break;
       }
@@ -379,12 +376,8 @@ Expected<Summary> Reader::read_summary() {
         ci.message_end_time = p.u64("message_end_time");
         ci.chunk_start_offset = p.u64("chunk_start_offset");
         ci.chunk_length = p.u64("chunk_length");
-        std::size_t ml = 0;
-        const std::uint8_t* m = p.block32("message_index_offsets", ml);
-        if (p.ok()) {
-          if (ml % 10 != 0) return fail(at, "ChunkIndex: message_index_offsets is not a list of (u16, u64)");
-          for (std::size_t i = 0; i < ml; i += 10) ci.message_index_offsets[get_u16(m + i)] = get_u64(m + i + 2);
-        }
+        if (!p.u16_u64_map("message_index_offsets", ci.message_index_offsets))
+          return fail(at, "ChunkIndex: message_index_offsets is not a list of (u16, u64)");
         ci.message_index_length = p.u64("message_index_length");
         ci.compression = p.string("compression");
         ci.compressed_size = p.u64("compressed_size");

@@ -196,11 +196,7 @@ struct Writer::Impl {
       put_u32(b, st.chunk_count);
       put_u64(b, st.message_count ? st.message_start_time : 0);
       put_u64(b, st.message_end_time);
-      put_u32(b, static_cast<std::uint32_t>(st.channel_message_counts.size() * 10));
-      for (const auto& [id, n] : st.channel_message_counts) {
-        put_u16(b, id);
-        put_u64(b, n);
-      }
+      put_u16_u64_map(b, st.channel_message_counts);
       end_record(b, at);
     });
     group(Op::kChunkIndex, [&] {
@@ -210,11 +206,7 @@ struct Writer::Impl {
         put_u64(b, ci.message_end_time);
         put_u64(b, ci.chunk_start_offset);
         put_u64(b, ci.chunk_length);
-        put_u32(b, static_cast<std::uint32_t>(ci.message_index_offsets.size() * 10));
-        for (const auto& [id, o] : ci.message_index_offsets) {
-          put_u16(b, id);
-          put_u64(b, o);
-        }
+        put_u16_u64_map(b, ci.message_index_offsets);
         put_u64(b, ci.message_index_length);
         put_string(b, ci.compression);
         put_u64(b, ci.compressed_size);
