@@ -828,6 +828,32 @@ Expected<bool> OccupancyMap::slide_to(const Eigen::Vector3d& center) {
   return true;
 }
 
+namespace {
+// A snapshot's window (stamp, placement, HRM and LRM sizes) with its HRM layers zeroed and no
+// surface.
+void begin_snapshot(const OccupancyMap& m, OccupancySnapshot& out) {
+  out.stamp = m.stamp();
+  out.origin_cell = m.origin_cell();
+  out.resolution_m = m.resolution();
+  out.origin = m.origin();
+  out.dims = m.dims();
+  const std::size_t n = static_cast<std::size_t>(out.dims.x()) * out.dims.y() * out.dims.z();
+  out.occupied.assign(words_for(n), 0);
+  out.known.assign(words_for(n), 0);
+  out.surface.clear();
+  out.lrm_resolution_m = m.options().lrm_resolution_m;
+  out.lrm_dims = grid_dims(out.origin, out.max_corner(), out.lrm_resolution_m);
+}
+
+// The HRM-to-LRM pooling of each axis of `out`'s window.
+void make_pool_axes(const OccupancySnapshot& out, PoolAxis& px, PoolAxis& py, PoolAxis& pz) {
+  const double h = out.resolution_m, r = out.lrm_resolution_m;
+  make_pool_axis(out.dims.x(), out.lrm_dims.x(), h, r, px);
+  make_pool_axis(out.dims.y(), out.lrm_dims.y(), h, r, py);
+  make_pool_axis(out.dims.z(), out.lrm_dims.z(), h, r, pz);
+}
+}  // namespace
+
 OccupancySnapshot OccupancyMap::snapshot() const {
   OccupancySnapshot s;
   snapshot(s);
@@ -893,15 +919,7 @@ inline bool all_in(const std::uint64_t* v, std::size_t lo, std::size_t hi) {
 
 void OccupancyMap::snapshot(OccupancySnapshot& out) const {
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
-  out.stamp = stamp_;
-  out.origin_cell = origin_cell_;
-  out.resolution_m = opt_.resolution_m;
-  out.origin = origin();
-  out.dims = dims_;
-  const std::size_t n = static_cast<std::size_t>(nx) * ny * nz;
-  out.occupied.assign(words_for(n), 0);
-  out.known.assign(words_for(n), 0);
-  out.surface.clear();
+  begin_snapshot(*this, out);
   const bool surface = !surf_n_.empty();
   const std::size_t ring = static_cast<std::size_t>(storage_dims_.x()), ox = static_cast<std::size_t>(rx_[0]);
   const std::size_t first = std::min<std::size_t>(nx, ring - ox);  // window x [0, first) is storage x [ox, ring)
@@ -939,13 +957,9 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
   // LRM: max-pooled per axis on whole words (z, then y), then along x on the window-ordered rows.
   // Per LRM cell: occupied if any overlapped HRM cell is, free if all are free and it lies inside
   // the window, else unknown (as OccupancySnapshot documents).
-  out.lrm_resolution_m = opt_.lrm_resolution_m;
-  out.lrm_dims = grid_dims(out.origin, out.max_corner(), opt_.lrm_resolution_m);
   const int mx = out.lrm_dims.x(), my = out.lrm_dims.y(), mz = out.lrm_dims.z();
   PoolAxis px, py, pz;
-  make_pool_axis(nx, mx, opt_.resolution_m, opt_.lrm_resolution_m, px);
-  make_pool_axis(ny, my, opt_.resolution_m, opt_.lrm_resolution_m, py);
-  make_pool_axis(nz, mz, opt_.resolution_m, opt_.lrm_resolution_m, pz);
+  make_pool_axes(out, px, py, pz);
   const std::size_t nl = static_cast<std::size_t>(mx) * my * mz;
   out.lrm_occupied.assign(words_for(nl), 0);
   out.lrm_known.assign(words_for(nl), 0);
@@ -1000,23 +1014,11 @@ void OccupancyMap::snapshot(OccupancySnapshot& out) const {
 
 void OccupancyMap::snapshot_from_log_odds(OccupancySnapshot& out) const {
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
-  out.stamp = stamp_;
-  out.origin_cell = origin_cell_;
-  out.resolution_m = opt_.resolution_m;
-  out.origin = origin();
-  out.dims = dims_;
-  const std::size_t n = static_cast<std::size_t>(nx) * ny * nz;
-  out.occupied.assign(words_for(n), 0);
-  out.known.assign(words_for(n), 0);
-  out.surface.clear();
+  begin_snapshot(*this, out);
   const bool surface = !surf_n_.empty();
-  out.lrm_resolution_m = opt_.lrm_resolution_m;
-  out.lrm_dims = grid_dims(out.origin, out.max_corner(), opt_.lrm_resolution_m);
   const int mx = out.lrm_dims.x(), my = out.lrm_dims.y(), mz = out.lrm_dims.z();
   PoolAxis px, py, pz;
-  make_pool_axis(nx, mx, opt_.resolution_m, opt_.lrm_resolution_m, px);
-  make_pool_axis(ny, my, opt_.resolution_m, opt_.lrm_resolution_m, py);
-  make_pool_axis(nz, mz, opt_.resolution_m, opt_.lrm_resolution_m, pz);
+  make_pool_axes(out, px, py, pz);
 
   // State bytes: 0 free, 1 unknown, 2 occupied (the pooling order).
   std::uint8_t lut[256];

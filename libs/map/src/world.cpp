@@ -218,18 +218,11 @@ Eigen::Vector3d Gap::short_axis() const { return normal.normalized().cross(long_
 
 // ------------------------------------------------------------------ options
 
-Status GapOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("width_min", width_min_m, Range::OpenClosed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("width_max", width_max_m, Range::OpenClosed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("length_min", length_min_m, Range::OpenClosed(0, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("length_max", length_max_m, Range::OpenClosed(0, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("tilt_max", tilt_max_deg, Range::Closed(0, 90), "deg"));
-  TN_RETURN_IF_ERROR(node.get("margin", margin_m, Range::Closed(0, 10), "m"));
-  return Status::Ok();
-}
+// Each options struct's bounds are its fields(); validate() adds what ties fields together.
 
 Status GapOptions::validate(const VehicleConfig& v) const {
-  if (!(width_min_m > 0 && width_min_m <= width_max_m))
+  TN_RETURN_IF_ERROR(fields::check(*this, "gap"));
+  if (!(width_min_m <= width_max_m))
     return InvalidArgument("gap width range [", width_min_m, ", ", width_max_m, "] m is empty or not positive");
   if (!(length_min_m <= length_max_m))
     return InvalidArgument("gap length range [", length_min_m, ", ", length_max_m, "] m is empty");
@@ -243,89 +236,25 @@ Status GapOptions::validate(const VehicleConfig& v) const {
     return InvalidArgument("gap length_min = ", length_min_m, " m must be >= 2r + 0.2 = ", 2 * v.radius_m + 0.2, " m");
   if (!(length_min_m >= width_max_m))
     return InvalidArgument("gap length_min = ", length_min_m, " m must be >= width_max = ", width_max_m, " m");
-  TN_RETURN_IF_ERROR(check_range("gap tilt_max", tilt_max_deg, 0, 90, "deg"));
-  TN_RETURN_IF_ERROR(check_range("gap margin", margin_m, 0, 10, "m"));
   return Status::Ok();
 }
 
-Status MazeOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("walls", walls, Range::Closed(1, 10)));
-  TN_RETURN_IF_ERROR(node.get("wall_spacing", wall_spacing_m, Range::Closed(1, 20), "m"));
-  TN_RETURN_IF_ERROR(node.get("wall_thickness", wall_thickness_m, Range::OpenClosed(0, 0.15), "m"));
-  TN_RETURN_IF_ERROR(node.get("half_width", half_width_m, Range::Closed(1, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("height", height_m, Range::Closed(2, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("start_before", start_before_m, Range::Closed(0.5, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("goal_after_min", goal_after_min_m, Range::Closed(0.5, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("goal_after_max", goal_after_max_m, Range::Closed(0.5, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("end_margin", end_margin_m, Range::Closed(0.3, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("end_offset", end_offset_m, Range::Closed(0, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("pillars_per_bay", pillars_per_bay, Range::Closed(0, 10)));
-  TN_RETURN_IF_ERROR(node.get("pillar_size_min", pillar_size_min_m, Range::OpenClosed(0, 2), "m"));
-  TN_RETURN_IF_ERROR(node.get("pillar_size_max", pillar_size_max_m, Range::OpenClosed(0, 2), "m"));
-  TN_RETURN_IF_ERROR(node.get("route_clearance", route_clearance_m, Range::Closed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("face_max_edge", face_max_edge_m, Range::Closed(0, 100), "m"));
-  auto g = node.child("gap");
-  if (!g) return g.status();
-  return gap.load(*g);
-}
-
 Status MazeOptions::validate(const VehicleConfig& v) const {
-  if (walls < 1 || walls > 10) return InvalidArgument("maze walls = ", walls, " is outside [1, 10]");
-  TN_RETURN_IF_ERROR(check_range("maze wall_spacing", wall_spacing_m, 1, 20, "m"));
-  if (!(wall_thickness_m > 0 && wall_thickness_m <= 0.15))
-    return InvalidArgument("maze wall_thickness = ", wall_thickness_m, " m is outside (0, 0.15]");
-  TN_RETURN_IF_ERROR(check_range("maze half_width", half_width_m, 1, 10, "m"));
-  TN_RETURN_IF_ERROR(check_range("maze height", height_m, 2, 10, "m"));
-  TN_RETURN_IF_ERROR(check_range("maze start_before", start_before_m, 0.5, 10, "m"));
-  TN_RETURN_IF_ERROR(check_range("maze goal_after_min", goal_after_min_m, 0.5, 10, "m"));
+  TN_RETURN_IF_ERROR(fields::check(*this, "maze"));
   TN_RETURN_IF_ERROR(check_range("maze goal_after_max", goal_after_max_m, goal_after_min_m, 10, "m"));
-  TN_RETURN_IF_ERROR(check_range("maze end_margin", end_margin_m, 0.3, 10, "m"));
-  TN_RETURN_IF_ERROR(check_range("maze end_offset", end_offset_m, 0, 10, "m"));
-  if (pillars_per_bay < 0 || pillars_per_bay > 10)
-    return InvalidArgument("maze pillars_per_bay = ", pillars_per_bay, " is outside [0, 10]");
-  if (!(pillar_size_min_m > 0 && pillar_size_min_m <= pillar_size_max_m && pillar_size_max_m <= 2))
+  if (!(pillar_size_min_m <= pillar_size_max_m))
     return InvalidArgument("maze pillar size range [", pillar_size_min_m, ", ", pillar_size_max_m, "] m is invalid");
-  TN_RETURN_IF_ERROR(check_range("maze route_clearance", route_clearance_m, 0, 5, "m"));
-  TN_RETURN_IF_ERROR(check_range("maze face_max_edge", face_max_edge_m, 0, 100, "m"));
   return gap.validate(v);
 }
 
-Status ForestOptions::load(const ConfigNode& node) {
-  TN_RETURN_IF_ERROR(node.get("length", length_m, Range::Closed(40, 1000), "m"));
-  TN_RETURN_IF_ERROR(node.get("half_width", half_width_m, Range::Closed(4, 6), "m"));
-  TN_RETURN_IF_ERROR(node.get("height", height_m, Range::Closed(2.5, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("walls", walls, Range::Closed(5, 20)));
-  TN_RETURN_IF_ERROR(node.get("wall_thickness", wall_thickness_m, Range::OpenClosed(0, 0.15), "m"));
-  TN_RETURN_IF_ERROR(node.get("wall_jitter", wall_jitter_m, Range::Closed(0, 50), "m"));
-  TN_RETURN_IF_ERROR(node.get("pillars", pillars, Range::Closed(0, 2000)));
-  TN_RETURN_IF_ERROR(node.get("pillar_size_min", pillar_size_min_m, Range::OpenClosed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("pillar_size_max", pillar_size_max_m, Range::OpenClosed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("route_clearance", route_clearance_m, Range::Closed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(node.get("wall_clearance", wall_clearance_m, Range::Closed(0, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("approach", approach_m, Range::Closed(0, 10), "m"));
-  TN_RETURN_IF_ERROR(node.get("end_margin", end_margin_m, Range::Closed(0.5, 20), "m"));
-  TN_RETURN_IF_ERROR(node.get("face_max_edge", face_max_edge_m, Range::Closed(0, 100), "m"));
-  auto g = node.child("gap");
-  if (!g) return g.status();
-  return gap.load(*g);
-}
-
 Status ForestOptions::validate(const VehicleConfig& v) const {
-  TN_RETURN_IF_ERROR(check_range("forest length", length_m, 40, 1000, "m"));
-  TN_RETURN_IF_ERROR(check_range("forest half_width", half_width_m, 4, 6, "m"));
-  TN_RETURN_IF_ERROR(check_range("forest height", height_m, 2.5, 10, "m"));
-  if (walls < 5 || walls > 20) return InvalidArgument("forest walls = ", walls, " is outside [5, 20]");
-  if (!(wall_thickness_m > 0 && wall_thickness_m <= 0.15))
-    return InvalidArgument("forest wall_thickness = ", wall_thickness_m, " m is outside (0, 0.15]");
-  if (pillars < 0 || pillars > 2000) return InvalidArgument("forest pillars = ", pillars, " is outside [0, 2000]");
-  if (!(pillar_size_min_m > 0 && pillar_size_min_m <= pillar_size_max_m && pillar_size_max_m <= 5))
+  TN_RETURN_IF_ERROR(fields::check(*this, "forest"));
+  if (!(pillar_size_min_m <= pillar_size_max_m))
     return InvalidArgument("forest pillar size range [", pillar_size_min_m, ", ", pillar_size_max_m, "] m is invalid");
   const double spacing = (length_m - 2 * end_margin_m) / (walls + 1);
-  if (!(wall_jitter_m >= 0 && spacing - 2 * wall_jitter_m >= 2 * approach_m + 1.0))
+  if (!(spacing - 2 * wall_jitter_m >= 2 * approach_m + 1.0))
     return InvalidArgument("forest: walls ", spacing, " m apart with jitter ", wall_jitter_m, " m and approach ",
                            approach_m, " m do not fit; fewer walls, less jitter or a longer course");
-  TN_RETURN_IF_ERROR(check_range("forest route_clearance", route_clearance_m, 0, 5, "m"));
-  TN_RETURN_IF_ERROR(check_range("forest face_max_edge", face_max_edge_m, 0, 100, "m"));
   return gap.validate(v);
 }
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/aabb.hpp"
@@ -56,8 +57,17 @@ struct GapOptions {
   double tilt_max_deg = 60.0;  ///< Tilt of the long side from horizontal, uniform in [−max, max] [deg], [0, 90].
   double margin_m = 0.5;       ///< Minimum distance of the hole from the section's faces [m], ≥ 0.
 
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("width_min", width_min_m, Range::OpenClosed(0, 5), "m", "narrow side of a gap, lower bound");
+    f("width_max", width_max_m, Range::OpenClosed(0, 5), "m", "narrow side, upper bound (< 2r)");
+    f("length_min", length_min_m, Range::OpenClosed(0, 10), "m", "long side, lower bound (>= 2r + 0.2)");
+    f("length_max", length_max_m, Range::OpenClosed(0, 10), "m", "long side, upper bound");
+    f("tilt_max", tilt_max_deg, Range::Closed(0, 90), "deg", "tilt of the long side from horizontal, U[-max, max]");
+    f("margin", margin_m, Range::Closed(0, 10), "m", "least distance of the hole from the section's faces");
+  }
   /// Keys: width_min, width_max, length_min, length_max [m], tilt_max [deg], margin [m].
-  Status load(const ConfigNode& node);
+  Status load(const ConfigNode& node) { return fields::load(*this, node); }
   /// Range checks, and the vehicle conditions above (width_max < 2r ≤ length_min − 0.2, width_min > 2h).
   Status validate(const VehicleConfig& vehicle = {}) const;
 };
@@ -82,8 +92,27 @@ struct MazeOptions {
   double face_max_edge_m = 1.0;    ///< Large faces are split so no triangle edge exceeds this [m].
   GapOptions gap;
 
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("walls", walls, Range::Closed(1, 10), "", "number of walls");
+    f("wall_spacing", wall_spacing_m, Range::Closed(1, 20), "m", "distance between consecutive walls");
+    f("wall_thickness", wall_thickness_m, Range::OpenClosed(0, 0.15), "m", "wall thickness");
+    f("half_width", half_width_m, Range::Closed(1, 10), "m", "the corridor spans y in [-half_width, half_width]");
+    f("height", height_m, Range::Closed(2, 10), "m", "the corridor spans z in [0, height]");
+    f("start_before", start_before_m, Range::Closed(0.5, 10), "m", "start this far before the first wall");
+    f("goal_after_min", goal_after_min_m, Range::Closed(0.5, 10), "m", "goal U[min, max] after the last wall");
+    f("goal_after_max", goal_after_max_m, Range::Closed(0.5, 10), "m", "(>= goal_after_min)");
+    f("end_margin", end_margin_m, Range::Closed(0.3, 10), "m", "corridor beyond start and goal");
+    f("end_offset", end_offset_m, Range::Closed(0, 10), "m", "start and goal off the centre line, up to");
+    f("pillars_per_bay", pillars_per_bay, Range::Closed(0, 10), "", "box pillars between walls");
+    f("pillar_size_min", pillar_size_min_m, Range::OpenClosed(0, 2), "m", "pillar side U[min, max]");
+    f("pillar_size_max", pillar_size_max_m, Range::OpenClosed(0, 2), "m", "(>= pillar_size_min)");
+    f("route_clearance", route_clearance_m, Range::Closed(0, 5), "m", "pillars keep this far from the route");
+    f("face_max_edge", face_max_edge_m, Range::Closed(0, 100), "m", "large faces split to edges below this");
+    f.group("gap", gap);
+  }
   /// Keys as the fields without unit suffix (walls, wall_spacing, ...), gaps under `gap`.
-  Status load(const ConfigNode& node);
+  Status load(const ConfigNode& node) { return fields::load(*this, node); }
   Status validate(const VehicleConfig& vehicle = {}) const;
 };
 
@@ -109,7 +138,25 @@ struct ForestOptions {
                  .tilt_max_deg = 60.0,
                  .margin_m = 1.0};
 
-  Status load(const ConfigNode& node);
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("length", length_m, Range::Closed(40, 1000), "m", "the channel spans x in [0, length]");
+    f("half_width", half_width_m, Range::Closed(4, 6), "m", "y in [-half_width, half_width]");
+    f("height", height_m, Range::Closed(2.5, 10), "m", "z in [0, height]");
+    f("walls", walls, Range::Closed(5, 20), "", "walls across the channel, one gap each");
+    f("wall_thickness", wall_thickness_m, Range::OpenClosed(0, 0.15), "m", "wall thickness");
+    f("wall_jitter", wall_jitter_m, Range::Closed(0, 50), "m", "wall x: evenly spaced +- U[-jitter, jitter]");
+    f("pillars", pillars, Range::Closed(0, 2000), "", "box pillars to place");
+    f("pillar_size_min", pillar_size_min_m, Range::OpenClosed(0, 5), "m", "pillar side U[min, max]");
+    f("pillar_size_max", pillar_size_max_m, Range::OpenClosed(0, 5), "m", "(>= pillar_size_min)");
+    f("route_clearance", route_clearance_m, Range::Closed(0, 5), "m", "pillars keep this far from the route");
+    f("wall_clearance", wall_clearance_m, Range::Closed(0, 10), "m", "pillars keep this far (in x) from walls");
+    f("approach", approach_m, Range::Closed(0, 10), "m", "the route meets each gap along its normal");
+    f("end_margin", end_margin_m, Range::Closed(0.5, 20), "m", "start and goal this far from the ends");
+    f("face_max_edge", face_max_edge_m, Range::Closed(0, 100), "m", "large faces split to edges below this");
+    f.group("gap", gap);
+  }
+  Status load(const ConfigNode& node) { return fields::load(*this, node); }
   Status validate(const VehicleConfig& vehicle = {}) const;
 };
 
