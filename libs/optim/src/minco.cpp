@@ -1,5 +1,6 @@
 #include "tn/optim/minco.hpp"
 
+#include <array>
 #include <cmath>
 
 namespace tn::optim {
@@ -20,6 +21,14 @@ inline void basis(double t, int d, double* out) {
     for (int m = 0; m < k - d; ++m) p *= t;
     out[k] = f * p;
   }
+}
+
+/// t⁰ … t⁷.
+inline std::array<double, 8> powers(double t) {
+  std::array<double, 8> tp;
+  tp[0] = 1.0;
+  for (int m = 1; m < 8; ++m) tp[m] = tp[m - 1] * t;
+  return tp;
 }
 
 inline double factorial(int d) {
@@ -128,9 +137,7 @@ double Minco::energy() const {
   double e = 0.0;
   for (int i = 0; i < pieces_; ++i) {
     const double t = T_[i];
-    double tp[8];
-    tp[0] = 1.0;
-    for (int m = 1; m < 8; ++m) tp[m] = tp[m - 1] * t;
+    const std::array<double, 8> tp = powers(t);
     for (int k = 4; k < kD; ++k) {
       for (int l = 4; l < kD; ++l) {
         const int pw = k + l - 7;
@@ -145,9 +152,7 @@ void Minco::add_energy_gradient(double weight, Eigen::Matrix<double, Eigen::Dyna
                                 Eigen::VectorXd& grad_T) const {
   for (int i = 0; i < pieces_; ++i) {
     const double t = T_[i];
-    double tp[8];
-    tp[0] = 1.0;
-    for (int m = 1; m < 8; ++m) tp[m] = tp[m - 1] * t;
+    const std::array<double, 8> tp = powers(t);
     for (int k = 4; k < kD; ++k) {
       Eigen::RowVector3d g = Eigen::RowVector3d::Zero();
       for (int l = 4; l < kD; ++l) {

@@ -184,20 +184,15 @@ void TrajectoryOptimizer::Impl::unpack(const Eigen::VectorXd& x) {
       q.col(w) = acc / s;
     }
   }
-  if (off_head >= 0) {
-    traj::State h = minco.head();
-    h.v = vaj_scale[0] * x.segment<3>(off_head);
-    h.a = vaj_scale[1] * x.segment<3>(off_head + 3);
-    h.j = vaj_scale[2] * x.segment<3>(off_head + 6);
-    minco.set_head(h);
-  }
-  if (off_tail >= 0) {
-    traj::State t = minco.tail();
-    t.v = vaj_scale[0] * x.segment<3>(off_tail);
-    t.a = vaj_scale[1] * x.segment<3>(off_tail + 3);
-    t.j = vaj_scale[2] * x.segment<3>(off_tail + 6);
-    minco.set_tail(t);
-  }
+  // Free end states: v, a, j (scaled) from x at `off`.
+  const auto free_end = [&](traj::State s, int off) {
+    s.v = vaj_scale[0] * x.segment<3>(off);
+    s.a = vaj_scale[1] * x.segment<3>(off + 3);
+    s.j = vaj_scale[2] * x.segment<3>(off + 6);
+    return s;
+  };
+  if (off_head >= 0) minco.set_head(free_end(minco.head(), off_head));
+  if (off_tail >= 0) minco.set_tail(free_end(minco.tail(), off_tail));
 }
 
 double TrajectoryOptimizer::Impl::penalties() {

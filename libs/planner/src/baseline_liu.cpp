@@ -35,14 +35,20 @@ struct LatticeState {
   Vector3d p = Vector3d::Zero(), v = Vector3d::Zero(), a = Vector3d::Zero(), j = Vector3d::Zero();
 };
 
-/// The primitive of constant input u over dt from s: u is the jerk (order 3) or the snap (order 4).
-traj::Piece primitive(const LatticeState& s, const Vector3d& u, double dt, int order) {
+/// An SE(3) piece of duration T leaving s: p, v and a/2 as its first coefficients, the rest zero.
+traj::Piece piece_from(const LatticeState& s, double T) {
   traj::Piece pc;
-  pc.duration = dt;
+  pc.duration = T;
   pc.kind = traj::PieceKind::kSE3;
   pc.coeffs.col(0) = s.p;
   pc.coeffs.col(1) = s.v;
   pc.coeffs.col(2) = 0.5 * s.a;
+  return pc;
+}
+
+/// The primitive of constant input u over dt from s: u is the jerk (order 3) or the snap (order 4).
+traj::Piece primitive(const LatticeState& s, const Vector3d& u, double dt, int order) {
+  traj::Piece pc = piece_from(s, dt);
   if (order == 3) {
     pc.coeffs.col(3) = u / 6.0;
   } else {
@@ -114,12 +120,7 @@ class BodyCheck {
 
 /// The degree-7 piece from state s to state e over T (p, v, a, j matched at both ends).
 traj::Piece hermite7(const LatticeState& s, const LatticeState& e, double T) {
-  traj::Piece pc;
-  pc.duration = T;
-  pc.kind = traj::PieceKind::kSE3;
-  pc.coeffs.col(0) = s.p;
-  pc.coeffs.col(1) = s.v;
-  pc.coeffs.col(2) = 0.5 * s.a;
+  traj::Piece pc = piece_from(s, T);
   pc.coeffs.col(3) = s.j / 6.0;
   // Rows: p, v, a, j at T from c4..c7; right-hand side: the end state minus the known terms.
   Eigen::Matrix4d M;
