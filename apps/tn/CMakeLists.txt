@@ -1,6 +1,6 @@
 # The `tn` tool. Each subcommand is one cmd_<name>.cpp that registers itself with TN_COMMAND.
 # A subcommand's libraries are linked only when its source exists.
-set(TN_CMD_SOURCES main.cpp args.cpp)
+set(TN_CMD_SOURCES main.cpp)
 set(TN_CMD_DEPS tn::core)
 macro(tn_cmd name)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${name}.cpp)

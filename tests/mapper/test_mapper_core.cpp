@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "tn/mapper/mapper_core.hpp"
+#include "tn/mapper/mapper_node.hpp"
 
 namespace {
 
@@ -149,3 +150,37 @@ TEST(MapperCore, BodyFreeRadiusFreesUnknownCellsAroundEveryScanPose) {
   // Between the two poses nothing is assumed.
   EXPECT_EQ(core->map().state(Vector3d(1.0, 0, 1.5)), tn::map::CellState::kUnknown);
 }
+
+namespace {
+
+// MapperNode: the daemon's loop around the core (the inboxes, the wait for odometry, when the
+// window is due, the heartbeat's health).
+TEST(MapperNode, ScansWaitForOdometryThenTheWindowIsDueOnce) {
+  auto node_or = tn::mapper::MapperNode::create(options());
+  ASSERT_TRUE(node_or.ok()) << node_or.status().message();
+  tn::mapper::MapperNode& node = **node_or;
+  EXPECT_EQ(node.health(0), tn::Health::kStarting);
+  node.push_odometry(pose(0.0, Vector3d(0, 0, 1.5), 0));
+  node.push_scan(tn::s_to_ns(0.005), false, {Vector3d(2.0, 0, 0)}, 0);
+  node.step(tn::s_to_ns(0.01));  // odometry has not reached the stamp: the scan waits
+  EXPECT_FALSE(node.map_due());
+  node.push_odometry(pose(0.01, Vector3d(0.2, 0, 1.5), 0));
+  node.step(tn::s_to_ns(0.02));
+  ASSERT_TRUE(node.map_due());
+  node.map_published(true, 0.001);
+  EXPECT_FALSE(node.map_due());
+  EXPECT_EQ(node.published(), 1u);
+  node.note_imu(tn::s_to_ns(0.01));
+  EXPECT_EQ(node.health(tn::s_to_ns(0.02)), tn::Health::kRunning);
+  EXPECT_EQ(node.health(tn::s_to_ns(5.0)), tn::Health::kDegraded);  // IMU and odometry stale
+  EXPECT_NE(node.heartbeat_detail(tn::s_to_ns(5.0), {}).find("imu stale"), std::string::npos);
+}
+
+TEST(MapperNode, KeepsAtMostFourPendingScans) {
+  auto node_or = tn::mapper::MapperNode::create(options());
+  ASSERT_TRUE(node_or.ok());
+  for (int i = 0; i < 6; ++i) (*node_or)->push_scan(i, false, {Vector3d(1, 0, 0)}, 0);
+  EXPECT_NE((*node_or)->heartbeat_detail(0, {}).find("overflow 2"), std::string::npos);
+}
+
+}  // namespace

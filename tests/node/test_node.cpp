@@ -8,7 +8,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
+#include "tn/node/app.hpp"
 #include "tn/node/daemon.hpp"
 
 namespace {
@@ -41,6 +44,58 @@ TEST(Node, TheStallHookBlocksOncePerSignal) {
   EXPECT_TRUE(tn::node::maybe_stall("tn-test"));
   EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.19);
   EXPECT_FALSE(tn::node::maybe_stall("tn-test"));  // once
+}
+
+}  // namespace
+
+namespace {
+
+// The application object: arguments, --help, the config file with unknown keys rejected.
+int parse(tn::node::App& app, std::vector<std::string> argv) {
+  std::vector<char*> p;
+  for (auto& a : argv) p.push_back(a.data());
+  const auto rc = app.parse(static_cast<int>(p.size()), p.data());
+  return rc ? *rc : -1;  // -1: go on
+}
+
+tn::node::AppSpec spec() { return {"tn-test", "usage: tn-test\n", "config/vehicle.yaml", {"log-level"}, {}}; }
+
+TEST(NodeApp, HelpExitsZeroAndBadArgumentsTwo) {
+  tn::node::App help(spec());
+  EXPECT_EQ(parse(help, {"tn-test", "--help"}), 0);
+  tn::node::App unknown(spec());
+  EXPECT_EQ(parse(unknown, {"tn-test", "--no-such-flag"}), 2);
+  tn::node::App positional(spec());
+  EXPECT_EQ(parse(positional, {"tn-test", "stray"}), 2);
+  tn::node::App level(spec());
+  EXPECT_EQ(parse(level, {"tn-test", "--log-level", "loud"}), 2);
+  tn::node::App ok(spec());
+  EXPECT_EQ(parse(ok, {"tn-test", "--log-level", "info"}), -1);
+  EXPECT_FALSE(ok.check_only());
+}
+
+TEST(NodeApp, LoadsTheConfigAndRejectsKeysItDidNotRead) {
+  const fs::path file = fs::path(::testing::TempDir()) / "tn_node_app.yaml";
+  std::ofstream(file) << "a: 1\nb: 2\n";
+  tn::node::App app(spec());
+  ASSERT_EQ(parse(app, {"tn-test", "--config", file.string(), "--check-config"}), -1);
+  EXPECT_TRUE(app.check_only());
+  EXPECT_EQ(app.config_path(), file.string());
+  double a = 0;
+  const tn::Status s =
+      app.load_config([&](const tn::ConfigNode& n) { return n.get("a", a, tn::Range::Closed(0, 9), ""); });
+  EXPECT_EQ(a, 1);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("'b'"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("tn_node_app.yaml"), std::string::npos) << s.message();
+}
+
+TEST(NodeApp, PeriodGateIsDueFirstThenEveryPeriodAndWhenTimeGoesBack) {
+  tn::PeriodGate g(100);
+  EXPECT_TRUE(g.due(1000));
+  EXPECT_FALSE(g.due(1050));
+  EXPECT_TRUE(g.due(1100));
+  EXPECT_TRUE(g.due(10));  // a new simulation
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "args.hpp"
+#include "tn/core/args.hpp"
 
 #include <cmath>
 #include <cstdio>
