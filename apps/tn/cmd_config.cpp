@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,7 +17,9 @@
 #include "tn/core/fields.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/world.hpp"
+#include "tn/mapper/mapper_node.hpp"
 #include "tn/planner/planner.hpp"
+#include "tn/planner/planner_daemon.hpp"
 #include "tn/planner/receding.hpp"
 
 namespace {
@@ -33,6 +36,8 @@ constexpr const char* kHelp =
     "KIND (check guesses it from the file name: planner.yaml, vehicle.yaml, <daemon>.yaml, a file under\n"
     "missions/, a world YAML written by `tn world`):\n"
     "  planner        config/planner.yaml (tn::planner::PlannerOptions)          check, show\n"
+    "  planner_node   config/planner_node.yaml (tn::planner::PlannerNodeConfig)  show (check: tn-planner)\n"
+    "  mapper         config/mapper.yaml (tn::mapper::MapperNodeOptions)         show (check: tn-mapper)\n"
     "  vehicle        config/vehicle.yaml                                        check\n"
     "  mission        config/missions/*.yaml (as `tn mission check`)             check\n"
     "  world          a world YAML of `tn world`                                 check\n"
@@ -110,17 +115,43 @@ int run_check(const tn::cli::Args& args) {
   return kExitOk;
 }
 
-int run_show(const tn::cli::Args& args) {
-  if (args.positional().size() != 2) return bad("give one kind: tn config show KIND (planner)");
-  const std::string kind = args.positional()[1];
-  if (kind != "planner") return bad("`tn config show` knows: planner (the others are not field-listed yet)");
-  tn::planner::PlannerOptions o;
-  if (args.has("from")) {
-    auto loaded = tn::planner::load_planner_options(args.get("from"));
-    if (!loaded) return bad(loaded.status().message());
-    o = *loaded;
+/// The rows of a field-listed kind, from its defaults or from `from` (its keys' values; keys
+/// outside the list, e.g. `dds`, are not checked here).
+tn::Expected<std::vector<tn::fields::Row>> show_rows(const std::string& kind, const std::string& from) {
+  if (kind == "planner") {
+    if (from.empty()) return tn::fields::document(tn::planner::PlannerOptions{});
+    auto o = tn::planner::load_planner_options(from);
+    if (!o) return o.status();
+    return tn::fields::document(*o);
   }
-  std::fputs(tn::fields::to_markdown(tn::fields::document(o)).c_str(), stdout);
+  std::optional<tn::ConfigNode> root;
+  if (!from.empty()) {
+    auto r = tn::ConfigNode::load_file(from);
+    if (!r) return r.status();
+    root = std::move(*r);
+  }
+  if (kind == "planner_node" || kind == "tn-planner") {
+    tn::planner::PlannerNodeConfig o;
+    if (root) TN_RETURN_IF_ERROR(o.load(*root));
+    return tn::fields::document(o);
+  }
+  if (kind == "mapper" || kind == "tn-mapper") {
+    tn::mapper::MapperNodeOptions o;
+    if (root) {
+      auto vehicle = tn::load_vehicle_config(tn::default_vehicle_config_path());
+      if (!vehicle) return vehicle.status();
+      TN_RETURN_IF_ERROR(o.load(*root, *vehicle));
+    }
+    return tn::fields::document(o);
+  }
+  return tn::InvalidArgument("`tn config show` knows: planner, planner_node, mapper (not '", kind, "')");
+}
+
+int run_show(const tn::cli::Args& args) {
+  if (args.positional().size() != 2) return bad("give one kind: tn config show KIND (planner, planner_node, mapper)");
+  auto rows = show_rows(args.positional()[1], args.get("from"));
+  if (!rows) return bad(rows.status().message());
+  std::fputs(tn::fields::to_markdown(*rows).c_str(), stdout);
   return kExitOk;
 }
 

@@ -173,6 +173,22 @@ TEST(TnConfig, ShowPlannerListsEveryKeyAndIsTheReferenceInDocs) {
   EXPECT_NE(f.out, r.out);
 }
 
+TEST(TnConfig, ShowMapperAndPlannerNodeAreInTheDocsToo) {
+  const std::string doc = tn::test::slurp(repo("docs/config.md"));
+  for (const char* kind : {"mapper", "planner_node"}) {
+    const CliRun r = run_tn(std::string("config show ") + kind);
+    ASSERT_EQ(r.code, 0) << kind << ": " << r.err;
+    EXPECT_NE(doc.find(r.out), std::string::npos) << "docs/config.md is not `tn config show " << kind << "`";
+    const CliRun f =
+        run_tn(std::string("config show ") + kind + " --from " + repo(std::string("config/") + kind + ".yaml"));
+    EXPECT_EQ(f.code, 0) << f.err;
+  }
+  EXPECT_NE(run_tn("config show mapper").out.find("| `publish_rate` | Hz | 10 | [5, 100] |"), std::string::npos);
+  EXPECT_NE(run_tn("config show planner_node").out.find("| `plan_deadline_margin` | s | 2 | (0, 600] |"),
+            std::string::npos);
+  EXPECT_EQ(run_tn("config show tracker").code, 2);
+}
+
 TEST_F(WorldMission, TnConfigCheckKnowsAWorldFileAndAMission) {
   CliRun r = run_tn("config check " + (dir_ / "w.yaml").string());
   EXPECT_EQ(r.code, 0) << r.err;

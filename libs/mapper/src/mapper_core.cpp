@@ -11,17 +11,12 @@ Status MapperOptions::load(const ConfigNode& n, const VehicleConfig& vehicle) {
   auto occ = n.child("occupancy");
   if (!occ) return occ.status();
   TN_RETURN_IF_ERROR(occupancy.load(*occ));
-  TN_RETURN_IF_ERROR(n.get("lidar_extrinsic.translation", lidar_translation_m, Range::Closed(-10, 10), "m"));
-  TN_RETURN_IF_ERROR(n.get("lidar_extrinsic.rpy", lidar_rpy_deg, Range::Closed(-360, 360), "deg"));
-  TN_RETURN_IF_ERROR(n.get("odometry_buffer", odometry_buffer_s, Range::OpenClosed(0, 60), "s"));
-  TN_RETURN_IF_ERROR(n.get("max_odometry_gap", max_odometry_gap_s, Range::OpenClosed(0, 1), "s"));
-  TN_RETURN_IF_ERROR(n.get("max_scan_wait", max_scan_wait_s, Range::Closed(0, 5), "s"));
-  TN_RETURN_IF_ERROR(n.get("publish_rate", publish_rate_hz, Range::Closed(5, 100), "Hz"));
-  TN_RETURN_IF_ERROR(n.get("imu_timeout", imu_timeout_s, Range::OpenClosed(0, 10), "s"));
-  TN_RETURN_IF_ERROR(n.get("heartbeat_period", heartbeat_period_s, Range::OpenClosed(0, 10), "s"));
-  TN_RETURN_IF_ERROR(n.get("window_offset", window_offset_m, Range::Closed(-100, 100), "m"));
-  TN_RETURN_IF_ERROR(n.get("start_free_radius", start_free_radius_m, Range::Closed(0, 5), "m"));
-  TN_RETURN_IF_ERROR(n.get("body_free_radius", body_free_radius_m, Range::Closed(0, 1), "m"));
+  TN_RETURN_IF_ERROR(fields::load(*this, n));
+  return occupancy.validate();
+}
+
+Status MapperOptions::validate() const {
+  TN_RETURN_IF_ERROR(fields::check(*this, "mapper"));
   return occupancy.validate();
 }
 

@@ -8,7 +8,9 @@ namespace tn::mapper {
 
 Status MapperNodeOptions::load(const ConfigNode& root, const VehicleConfig& vehicle) {
   TN_RETURN_IF_ERROR(mapper.load(root, vehicle));
-  TN_RETURN_IF_ERROR(root.get("clock", clock, {"sim", "system"}));
+  fields::Loader own(root);
+  node_fields(own);
+  TN_RETURN_IF_ERROR(own.status());
   auto rt = root.child("realtime");
   if (!rt) return rt.status();
   return realtime.load(*rt);

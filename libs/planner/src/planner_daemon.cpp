@@ -17,13 +17,7 @@ constexpr std::int64_t kLoopStallNs = 1'000'000'000;  // the planning loop outsi
 }  // namespace
 
 Status PlannerNodeConfig::load(const ConfigNode& root) {
-  TN_RETURN_IF_ERROR(root.get("planner_config", planner_config));
-  TN_RETURN_IF_ERROR(root.get("mission", mission));
-  TN_RETURN_IF_ERROR(root.get("clock", clock, {"sim", "system"}));
-  TN_RETURN_IF_ERROR(root.get("loop_rate", loop_rate_hz, Range::Closed(1, 1000), "Hz"));
-  TN_RETURN_IF_ERROR(root.get("heartbeat_period", heartbeat_period_s, Range::OpenClosed(0, 10), "s"));
-  TN_RETURN_IF_ERROR(root.get("mission_watch", mission_watch));
-  TN_RETURN_IF_ERROR(root.get("plan_deadline_margin", plan_deadline_margin_s, Range::OpenClosed(0, 600), "s"));
+  TN_RETURN_IF_ERROR(fields::load(*this, root));
   if (root.has("mission_bounds")) {
     auto b = root.child("mission_bounds");
     if (!b) return b.status();

@@ -21,6 +21,7 @@
 
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
+#include "tn/core/fields.hpp"
 #include "tn/core/status.hpp"
 #include "tn/core/vehicle.hpp"
 #include "tn/map/occupancy.hpp"
@@ -50,11 +51,35 @@ struct MapperOptions {
   /// radius: beyond, unseen surfaces near a gap would be freed. 0 = off. [m], [0, 1].
   double body_free_radius_m = 0.0;
 
-  /// Keys: occupancy (OccupancyOptions keys), lidar_extrinsic.translation [m], lidar_extrinsic.rpy
-  /// [deg], odometry_buffer, max_odometry_gap, max_scan_wait [s], publish_rate [Hz], imu_timeout,
-  /// heartbeat_period [s], window_offset [m], start_free_radius,
-  /// body_free_radius [m]. `vehicle` gives the default resolutions.
+  /// The one list of its keys (tn/core/fields.hpp): load(), validate() and `tn config show mapper`;
+  /// `occupancy` is read by load() with OccupancyOptions' own loader.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f.note({"occupancy.*", "", "", "", "OccupancyOptions::load (tn/map/occupancy.hpp)",
+            "the sliding log-odds map; resolution and lrm_resolution default to the vehicle's h and r"});
+    f("lidar_extrinsic.translation", lidar_translation_m, Range::Closed(-10, 10), "m",
+      "LiDAR origin in the body frame FLU (= the driver's lidar.extrinsic)");
+    f("lidar_extrinsic.rpy", lidar_rpy_deg, Range::Closed(-360, 360), "deg",
+      "sensor -> body roll, pitch, yaw (R = Rz Ry Rx; = the driver's)");
+    f("odometry_buffer", odometry_buffer_s, Range::OpenClosed(0, 60), "s", "odometry history kept");
+    f("max_odometry_gap", max_odometry_gap_s, Range::OpenClosed(0, 1), "s",
+      "bracketing odometry samples farther apart: no pose (the scan is dropped)");
+    f("max_scan_wait", max_scan_wait_s, Range::Closed(0, 5), "s",
+      "a scan waits at most this for odometry past its stamp");
+    f("publish_rate", publish_rate_hz, Range::Closed(5, 100), "Hz", "tn/map snapshots (tn clock)");
+    f("imu_timeout", imu_timeout_s, Range::OpenClosed(0, 10), "s",
+      "IMU / odometry older than this: heartbeat DEGRADED");
+    f("heartbeat_period", heartbeat_period_s, Range::OpenClosed(0, 10), "s", "heartbeat period (tn clock)");
+    f("window_offset", window_offset_m, Range::Closed(-100, 100), "m", "window centre - vehicle position");
+    f("start_free_radius", start_free_radius_m, Range::Closed(0, 5), "m",
+      "with the first scan, unknown cells this near the body centre become free; 0: off");
+    f("body_free_radius", body_free_radius_m, Range::Closed(0, 1), "m",
+      "with every scan, unknown cells this near the body centre become free; 0: off");
+  }
+  /// Reads the keys present (absent: defaults; `vehicle` gives the default resolutions).
   Status load(const ConfigNode& node, const VehicleConfig& vehicle);
+  /// Every bound of the field list and the occupancy's (values set in code).
+  Status validate() const;
   Eigen::Quaterniond lidar_rotation() const;  ///< Sensor → body.
 };
 

@@ -27,7 +27,22 @@ struct MapperNodeOptions {
   std::string clock = "sim";  ///< "sim": the tn clock is tn/clock; "system": the system clock.
   RealtimeOptions realtime;   ///< Priority 50 by default (the lowest of the daemons).
   MapperNodeOptions() { realtime.priority = 50; }
-  /// Keys: the MapperOptions keys, clock (sim|system), realtime.
+  /// The keys of config/mapper.yaml (tn/core/fields.hpp): the MapperOptions keys at the top level,
+  /// clock; realtime (RealtimeOptions' own loader) and dds (the daemon's) noted.
+  template <typename Fields>
+  void fields(Fields& f) {
+    mapper.fields(f);
+    node_fields(f);
+  }
+  /// The keys beside MapperOptions'.
+  template <typename Fields>
+  void node_fields(Fields& f) {
+    f("clock", clock, {"sim", "system"}, "sim: the tn clock is tn/clock (SITL); system: the system clock");
+    f.note({"realtime.*", "", "", "", "RealtimeOptions::load (tn/core/realtime.hpp)",
+            "SCHED_FIFO for the mapper thread (priority 50 by default)"});
+    f.note({"dds.*", "", "", "", "ParticipantOptions::load (tn/transport/participant.hpp)", "the DDS participant"});
+  }
+  /// Every key but `dds`.
   Status load(const ConfigNode& root, const VehicleConfig& vehicle);
 };
 

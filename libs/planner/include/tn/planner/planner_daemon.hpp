@@ -39,6 +39,26 @@ struct PlannerNodeConfig {
   RecedingOptions receding;
   RealtimeOptions realtime;  ///< Priority 60 by default.
   PlannerNodeConfig() { realtime.priority = 60; }
+  /// The one list of the keys of config/planner_node.yaml (tn/core/fields.hpp): load() and `tn
+  /// config show planner_node`; mission_bounds and receding (RecedingOptions) are read by load()
+  /// itself, `dds` by the daemon.
+  template <typename Fields>
+  void fields(Fields& f) {
+    f("planner_config", planner_config, {}, "the planner's config file (--planner overrides it)");
+    f("mission", mission, {}, "mission file, watched for edits (--mission overrides it); \"\": wait for tn/mission");
+    f("clock", clock, {"sim", "system"}, "sim: the tn clock is tn/clock (SITL); system: the system clock");
+    f("loop_rate", loop_rate_hz, Range::Closed(1, 1000), "Hz", "polling of map / odometry and the replan decision");
+    f("heartbeat_period", heartbeat_period_s, Range::OpenClosed(0, 10), "s", "heartbeat period (tn clock)");
+    f("mission_watch", mission_watch, "apply edits of the mission file in the running process");
+    f("plan_deadline_margin", plan_deadline_margin_s, Range::OpenClosed(0, 600), "s",
+      "a planning step's deadline is the planner's timeout + this; past it the step is abandoned");
+    f.note({"mission_bounds.min, mission_bounds.max", "[x, y, z]", "m", "unset", "each in [-1e6, 1e6], max >= min",
+            "waypoints (file and tn/mission) must lie in this box"});
+    f.note({"receding.*", "", "", "", "", "the receding-horizon layer (tn::planner::RecedingOptions, receding.hpp)"});
+    f.note({"realtime.*", "", "", "", "RealtimeOptions::load (tn/core/realtime.hpp)",
+            "SCHED_FIFO for the planning thread, inherited by the search threads (priority 60 by default)"});
+    f.note({"dds.*", "", "", "", "ParticipantOptions::load (tn/transport/participant.hpp)", "the DDS participant"});
+  }
   /// Every key but `dds` (the daemon reads that one with tn::transport).
   Status load(const ConfigNode& root);
 };
