@@ -79,14 +79,8 @@ class Publishers final : public sim::DriverSink {
     check(tt::topics::kImu, imu->publish(imu_msg_));
   }
   void on_odometry(const sim::OdometrySample& s) override {
-    tt::OdometryFields f;
-    f.stamp_ns = s.stamp;
-    f.position = s.position;
-    f.orientation = s.orientation;
-    f.linear_velocity = s.linear_velocity;
-    f.angular_velocity = s.angular_velocity;
-    f.pose_variance = s.pose_variance;
-    f.twist_variance = s.twist_variance;
+    const tt::OdometryFields f{s.stamp,         s.position,      s.orientation, s.linear_velocity, s.angular_velocity,
+                               s.pose_variance, s.twist_variance};
     tt::fill_odometry(f, "world", "body", odom_msg_);
     check(tt::topics::kOdometry, odom->publish(odom_msg_));
   }
@@ -119,13 +113,7 @@ class Publishers final : public sim::DriverSink {
   }
   /// Ground truth (and, while paused, the same state on tn/odometry).
   void publish_truth(TimeNs t, const sim::QuadState& s, bool also_odometry) {
-    tt::OdometryFields f;
-    f.stamp_ns = t;
-    f.position = s.p;
-    f.orientation = s.q;
-    f.linear_velocity = s.v;
-    f.angular_velocity = s.w;
-    tt::fill_odometry(f, "world", "body", truth_msg_);
+    tt::fill_odometry({t, s.p, s.q, s.v, s.w, {}, {}}, "world", "body", truth_msg_);
     check(tt::topics::kGroundTruth, truth->publish(truth_msg_));
     if (also_odometry) check(tt::topics::kOdometry, odom->publish(truth_msg_));
   }
