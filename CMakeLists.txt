@@ -44,7 +44,7 @@ if(TN_BUILD_BENCHMARKS)
 endif()
 
 # Libraries, in dependency order. Only libs/transport and idl/ may see Fast DDS; only libs/mapio PCL.
-set(TN_LIBS core geometry record map mapper mapio search corridor trajectory optim verify planner sim control transport node)
+set(TN_LIBS core geometry record map mapper mapio search corridor trajectory optim verify planner sim control transport node sitl)
 # Developers may leave libraries out of a build (e.g. -DTN_EXCLUDE="sim;control") while they are
 # being written; the daemons and tests that need them are then skipped too.
 set(TN_EXCLUDE "" CACHE STRING "Libraries (and their tests) to leave out of this build")

@@ -1,7 +1,7 @@
 # One folder per library (unit tests, label "unit", also run under ASan+UBSan) and the
 # multi-process integration tests (label "integration"). Benchmarks live beside their tests
 # (tn_add_bench) and are not run by ctest.
-foreach(dir core record map mapper search corridor trajectory optim verify planner transport sim control node integration)
+foreach(dir core record map mapper search corridor trajectory optim verify planner transport sim control node sitl integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND NOT dir IN_LIST TN_EXCLUDE)
     add_subdirectory(${dir})
   endif()

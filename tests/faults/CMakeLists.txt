@@ -13,7 +13,7 @@ tn_add_executable(fault_inject SOURCES fault_inject.cpp DEPS tn::transport)
 if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tracker)
   add_executable(test_faults test_faults.cpp)
   target_compile_features(test_faults PRIVATE cxx_std_20)
-  target_link_libraries(test_faults PRIVATE GTest::gtest GTest::gtest_main tn_warnings)
+  target_link_libraries(test_faults PRIVATE tn::sitl GTest::gtest GTest::gtest_main tn_warnings)
   target_include_directories(test_faults PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
   add_dependencies(test_faults tn tn-driver tn-mapper tn-planner tn-tracker fault_inject)
   target_compile_definitions(test_faults PRIVATE TN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

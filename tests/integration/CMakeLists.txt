@@ -24,7 +24,7 @@ tn_add_gtest(test_tracker_alloc
 if(TARGET tn-driver AND TARGET tn-tracker)
   tn_add_gtest(test_daemons
     SOURCES test_daemons.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport tn::map tn::trajectory
+    DEPS tn::transport tn::map tn::trajectory tn::sitl
     LABELS integration
     TIMEOUT 300)
   target_include_directories(test_daemons PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport)
@@ -38,7 +38,7 @@ endif()
 if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tracker AND TARGET tn)
   tn_add_gtest(test_flight
     SOURCES test_flight.cpp
-    DEPS tn::core tn::map
+    DEPS tn::core tn::map tn::sitl
     LABELS integration
     TIMEOUT 900)
   add_dependencies(test_flight tn tn-driver tn-mapper tn-planner tn-tracker)

@@ -29,7 +29,7 @@ tn_add_gtest(test_ops_spy_unit SOURCES test_spy_unit.cpp DEPS tn::transport LABE
 
 tn_add_gtest(test_ops_spy
   SOURCES test_spy.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-  DEPS tn::transport yaml-cpp
+  DEPS tn::transport tn::sitl yaml-cpp
   LABELS integration
   TIMEOUT 120)
 target_include_directories(test_ops_spy PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
@@ -41,7 +41,7 @@ set_tests_properties(test_ops_spy PROPERTIES RUN_SERIAL TRUE)
 
 tn_add_gtest(test_ops_mission
   SOURCES test_mission.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-  DEPS tn::transport yaml-cpp
+  DEPS tn::transport tn::sitl yaml-cpp
   LABELS integration
   TIMEOUT 120)
 target_include_directories(test_ops_mission PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
@@ -78,7 +78,7 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
   # sd_notify READY / WATCHDOG (and the SIGUSR2 stall) against a NOTIFY_SOCKET the test owns.
   tn_add_gtest(test_ops_notify
     SOURCES test_notify.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport
+    DEPS tn::transport tn::sitl
     LABELS integration
     TIMEOUT 180)
   target_include_directories(test_ops_notify PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
@@ -94,7 +94,7 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
   tn_add_executable(ops_sec_probe SOURCES sec_probe.cpp DEPS tn::transport)
   tn_add_gtest(test_ops_dds_security
     SOURCES test_dds_security.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport
+    DEPS tn::transport tn::sitl
     LABELS integration
     TIMEOUT 400)
   target_include_directories(test_ops_dds_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport
@@ -108,7 +108,7 @@ if(TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND TARGET tn-tra
   # tn-planner's watchdog while a (5 s, debug-delayed) plan runs; the test plays clock, odometry, map.
   tn_add_gtest(test_ops_planner_watchdog
     SOURCES test_planner_watchdog.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport
+    DEPS tn::transport tn::sitl
     LABELS integration
     TIMEOUT 180)
   target_include_directories(test_ops_planner_watchdog PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport

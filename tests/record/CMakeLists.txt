@@ -17,7 +17,7 @@ if(TARGET tn AND TARGET tn-driver AND TARGET tn-mapper AND TARGET tn-planner AND
   find_program(TN_NODE NAMES node nodejs)
   tn_add_gtest(test_record_flight
     SOURCES test_record_flight.cpp ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport tn::record
+    DEPS tn::transport tn::record tn::sitl
     LABELS integration
     TIMEOUT 300)
   target_include_directories(test_record_flight PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration

@@ -23,7 +23,7 @@ tn_add_gtest(test_transport_domain
   TIMEOUT 60)
 tn_add_gtest(test_transport_processes
   SOURCES test_processes.cpp test_support.cpp
-  DEPS tn::transport
+  DEPS tn::transport tn::sitl
   LABELS integration
   TIMEOUT 180)
 # The children are the `tn` tool itself (the demo's code path).
