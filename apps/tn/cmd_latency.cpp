@@ -33,12 +33,12 @@
 #include <vector>
 
 #include "args.hpp"
-#include "busy_load.hpp"
 #include "command.hpp"
 #include "tn/core/clock.hpp"
 #include "tn/core/config.hpp"
 #include "tn/core/realtime.hpp"
 #include "tn/core/vehicle.hpp"
+#include "tn/sitl/busy_load.hpp"
 #include "tn/transport/participant.hpp"
 #include "tn/transport/pubsub.hpp"
 #include "tn/transport/sensor_msgs.hpp"
@@ -133,7 +133,7 @@ int run_latency(int argc, char** argv) {
     std::ofstream(tracker_cfg) << text;
   }
 
-  tn::cli::BusyLoad load(*load_n);  // before any DDS entity exists here
+  tn::sitl::BusyLoad load(*load_n);  // before any DDS entity exists here
   if (realtime) {
     tn::RealtimeOptions ro{true, 70, -1, false};
     const tn::RealtimeResult r = tn::apply_realtime(ro, "tn latency (the driver's side)");

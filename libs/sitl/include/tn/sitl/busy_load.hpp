@@ -12,7 +12,7 @@
 
 #include <vector>
 
-namespace tn::cli {
+namespace tn::sitl {
 
 class BusyLoad {
  public:
@@ -49,4 +49,4 @@ class BusyLoad {
   std::vector<pid_t> pids_;
 };
 
-}  // namespace tn::cli
+}  // namespace tn::sitl
