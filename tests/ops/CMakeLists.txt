@@ -34,7 +34,7 @@ function(tn_ops_process_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;PROGRAMS;BUILDS" ${ARGN})
   tn_add_gtest(${name}
     SOURCES ${ARG_SOURCES} ${PROJECT_SOURCE_DIR}/tests/transport/test_support.cpp
-    DEPS tn::transport ${ARG_DEPS}
+    DEPS tn::transport tn::sitl ${ARG_DEPS}
     LABELS integration
     TIMEOUT ${ARG_TIMEOUT})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/transport ${PROJECT_SOURCE_DIR}/tests/integration)
