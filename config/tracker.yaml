@@ -43,6 +43,8 @@ join:                      # a plan the vehicle is not on (a restart mid-flight)
   jerk: 60.0               # [m/s^3] peak jerk of the join beyond the plan's
   max_tilt: 55.0           # [deg] the joined reference's tilt (where the plan tilts more: the plan's)
   overshoot: 0.01          # [m] the join may pass the plan by this much
+  accel_stray: 0.25        # [m] the vehicle's acceleration error is carried into the join (halved, twice, else left
+                           # out) only while that makes it stray no more than this farther from the plan than without
   min_time: 0.3            # [s]
   max_time: 4.0            # [s]
   after_gap: 0.05          # [s] no command for this long (a starved tracker): join the same plan again if off it

@@ -523,5 +523,92 @@ TEST(TrackerGuard, ABrakeFromAFastTiltedStateStopsWithinTheBrakeDistance) {
   }
 }
 
+// The restarted tracker of Faults.TrackerKilledAndRestarted: the vehicle still accelerating hard
+// along the plan it had joined (its acceleration error at the 12 m/s^2 clamp) when the planner's
+// off_plan replan came, which starts at a = 0. Short pieces exceed the jerk bound, long ones the
+// tilt; the fallback was the longest, 4 s, which took the reference 6 m / 5.8 m/s past the plan
+// (the vehicle, tracking it within 4 cm, flew into the ceiling at 7.8 m/s).
+TEST(Join, ALargeAccelerationErrorDoesNotCarryTheReferenceAway) {
+  JoinOptions o;
+  traj::State a, b;
+  a.p = {2.24, 0.97, 1.54};
+  a.v = {2.0, -0.25, 0.6};
+  b.p = {4.68, 0.36, 2.52};
+  const traj::Trajectory plan({traj::min_snap_fixed_time(a, b, 1.3)});
+  const Eigen::Vector3d ep(0.04, 0, 0), ev(0.86, 0, 0), ea(12, 0, 0);
+  const traj::Piece e = join_error_piece(ep, ev, ea, plan, 0.0, o);
+  double peak_p = 0, peak_v = 0;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = e.duration * i / 200;
+    peak_p = std::max(peak_p, e.position(t).norm());
+    peak_v = std::max(peak_v, e.velocity(t).norm());
+  }
+  std::printf(
+      "acceleration error 12 m/s^2: join over %.2f s starting at %.1f m/s^2, the reference up to %.2f m / "
+      "%.2f m/s off the plan\n",
+      e.duration, e.acceleration(0).norm(), peak_p, peak_v);
+  EXPECT_LT(peak_p, 0.5);  // the 4 s piece: 5.96 m
+  EXPECT_LT(peak_v, 1.5);  // 5.81 m/s
+  EXPECT_LT((e.position(0) - ep).norm(), 1e-9);
+  EXPECT_LT((e.velocity(0) - ev).norm(), 1e-9);
+  // The acceleration error is carried in part (along it, no more), the bounds kept.
+  EXPECT_LT(e.acceleration(0).cross(ea).norm(), 1e-6);
+  EXPECT_LE(e.acceleration(0).dot(ea), ea.squaredNorm() + 1e-9);
+  EXPECT_GE(e.acceleration(0).dot(ea), 0.0);
+  EXPECT_LE(traj::poly::max_derivative_norm(e, 2), o.accel_mps2 * 1.001);
+  EXPECT_LE(traj::poly::max_derivative_norm(e, 3), o.jerk_mps3 * 1.001);
+  // A small acceleration error is carried whole (the join of the other tests).
+  const traj::Piece small = join_error_piece(ep, ev, Eigen::Vector3d(1, 0, 0), plan, 0.0, o);
+  EXPECT_LT((small.acceleration(0) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-9);
+
+  auto node = ConfigNode::parse("accel_stray: 0\n", "join.yaml");
+  ASSERT_TRUE(node.ok());
+  const Status s = JoinOptions{}.load(*node);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("accel_stray"), std::string::npos) << s.message();
+}
+
+// The same in closed loop: the vehicle flies a plan that climbs 0.8 m over 3 m, accelerating at up
+// to ~12 m/s^2; at some point on it a replan from the vehicle's position comes that starts at a = 0
+// and (like a plan from a slightly old state) 0.86 m/s slower. Whenever it comes, the vehicle stays
+// near the replan (before the fix, with the replan 0.3-0.5 s in: up to 6.2 m off it and up to
+// z = 3.7 m, where both plans stay below 2.3 m).
+TEST(TrackerJoin, AReplanAtZeroAccelerationWhileTheVehicleAcceleratesHardKeepsItNear) {
+  traj::State s0, s1;
+  s0.p = {0, 0, 1.5};
+  s1.p = {3, 0, 2.3};
+  const traj::Trajectory first({traj::min_snap_fixed_time(s0, s1, 1.4)});
+  for (const double t_switch : {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8}) {
+    CoreLoop L(TrackerOptions{}, 0.002);
+    L.plant.state().p = s0.p;
+    ASSERT_EQ(L.core.submit({1, 0, true, first}, 0), SubmitResult::kAccepted);
+    traj::Trajectory second;
+    double max_off = 0, max_z = 0;
+    TimeNs now = 0;
+    for (int i = 0; i < 400; ++i, now += ms(10)) {
+      L.core.planner_heartbeat(now);
+      if (second.empty() && ns_to_s(now) >= t_switch - 1e-9) {
+        traj::State from;
+        from.p = L.plant.state().p;
+        from.v = L.plant.state().v - Eigen::Vector3d(0.86, 0, 0);
+        second = traj::Trajectory({traj::min_snap_fixed_time(from, s1, 1.3)});
+        ASSERT_EQ(L.core.submit({2, now, true, second}, now), SubmitResult::kAccepted);
+      }
+      L.cycle(now);
+      if (!second.empty()) {
+        const double t = std::clamp(ns_to_s(now) + 0.01 - t_switch, 0.0, second.duration());
+        max_off = std::max(max_off, (L.plant.state().p - second.position(t)).norm());
+        max_z = std::max(max_z, L.plant.state().p.z());
+      }
+    }
+    std::printf("replan at %.1f s: joined over %.2f s, the vehicle up to %.2f m off the replan, z up to %.2f m\n",
+                t_switch, L.core.stats().last_join_time_s, max_off, max_z);
+    EXPECT_EQ(L.core.stats().joins, 1u) << t_switch;
+    EXPECT_LT(max_off, 0.6) << t_switch;
+    EXPECT_LT(max_z, 2.5) << t_switch;
+    EXPECT_EQ(L.core.stats().guard_trips, 0u) << t_switch;
+  }
+}
+
 }  // namespace
 }  // namespace tn::control

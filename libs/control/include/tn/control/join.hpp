@@ -11,7 +11,8 @@
 // vehicle's error (position, velocity, acceleration, jerk 0) at t0 to zero at t0 + T: the
 // reference starts on the vehicle, is C3 with the plan at t0 + T, and needs no more than
 // `accel_mps2` of acceleration (and `jerk_mps3` of jerk, `max_tilt_deg` of tilt) beyond the plan's
-// and does not swing through the plan (T is chosen so; see join_error_piece()).
+// and does not swing through the plan (T is chosen so; see join_error_piece()). A large
+// acceleration error is carried only in part (or not: the reference's acceleration then steps).
 
 #include "tn/core/config.hpp"
 #include "tn/core/status.hpp"
@@ -32,6 +33,10 @@ struct JoinOptions {
   /// YAML `overshoot`: the joined reference may pass the plan by this much against the start
   /// error's direction [m], [0, 1] (the shortest join within the bounds that does is taken).
   double overshoot_m = 0.01;
+  /// YAML `accel_stray`: the vehicle's acceleration error is carried into the join whole only
+  /// while that makes it stray from the plan (crossing + excursion) no more than this farther than
+  /// without it; else halved, twice, else left out [m], (0, 10].
+  double accel_stray_m = 0.25;
   double min_time_s = 0.3;  ///< YAML `min_time`: shortest join [s], (0, 10].
   double max_time_s = 4.0;  ///< YAML `max_time`: longest join [s], [min_time, 30].
   /// YAML `after_gap`: after this long without a command (a starved or stalled tracker: the flight
@@ -40,7 +45,7 @@ struct JoinOptions {
   double after_gap_s = 0.05;
 
   /// Keys (all optional): enabled, position [m], velocity [m/s], accel [m/s^2], jerk [m/s^3],
-  /// max_tilt [deg], overshoot [m], min_time [s], max_time [s], after_gap [s].
+  /// max_tilt [deg], overshoot [m], accel_stray [m], min_time [s], max_time [s], after_gap [s].
   Status load(const ConfigNode& node);
   Status validate() const;
 };
@@ -49,7 +54,8 @@ struct JoinOptions {
 /// duration the shortest T ≥ min_time (growing by 1.1, at most max_time) with max |ë| ≤
 /// max(accel, |e_a|), max |e⃛| ≤ jerk, the joined reference's tilt within max_tilt (where the
 /// plan's own tilt is larger, within that) and passing the plan by at most `overshoot` (if no
-/// duration does, the one passing it least). No heap allocation.
+/// duration does, the one passing it least; if none keeps the tilt, the one within the other
+/// bounds that strays least), carrying e_a as `accel_stray` allows. No heap allocation.
 traj::Piece join_error_piece(const Eigen::Vector3d& e_p, const Eigen::Vector3d& e_v, const Eigen::Vector3d& e_a,
                              const traj::Trajectory& plan, double t0, const JoinOptions& options);
 
