@@ -396,7 +396,9 @@ TEST_F(Daemons, TrackerResetsWhenTheSimulationRestarts) {
   ASSERT_EQ(driver_->wait(20), std::optional<int>(0));
   probe_->reset_recording();
   start_driver({"--start", "1,-1,1.5"});
-  ASSERT_TRUE(wait_sim(2.0, 40)) << "the new simulation did not start (no command from the tracker?)";
+  // 3 s of the new simulation: under CI's load the probe matched the new driver's ground truth up
+  // to 1 s of sim time late (58 samples after 0.5 s by t = 2 s, against 100 expected).
+  ASSERT_TRUE(wait_sim(3.0, 60)) << "the new simulation did not start (no command from the tracker?)";
   double max_err = 0;
   int n = 0;
   for (const auto& s : probe_->truth())
