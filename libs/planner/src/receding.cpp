@@ -357,13 +357,13 @@ void RecedingPlanner::set_map(map::DualMap maps, TimeNs now) {
     // The committed plan through a pass tube is checked in the new map carved along the same tube,
     // until the vehicle is past the tube's end.
     const double behind = have_state_ ? (vehicle_state_.p - tube_->axis.center).dot(tube_->axis.normal) : 0.0;
-    auto t = behind > opt_.pass_tube_length_m + 0.3 ? Expected<PassTube>(Error(ErrorCode::kFailed, "past"))
-                                                    : carve_tube(*maps_, tube_->axis);
-    if (t) {
+    Expected<PassTube> t = Error(ErrorCode::kFailed, "past the tube");
+    if (behind <= opt_.pass_tube_length_m + 0.3) t = carve_tube(*maps_, tube_->axis);
+    if (!t) {
+      tube_.reset();
+    } else {
       t->plan_id = tube_->plan_id;
       tube_ = std::move(*t);
-    } else {
-      tube_.reset();
     }
   }
   check_committed(now);
@@ -1158,6 +1158,8 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     }
   }
   out.result = planner_->plan(*plan_maps, out.start, out.goal);
+  // About to stop: the committed plan ends within 1 s (the line-ups below wait for that).
+  const bool stopping = committed_.empty() || ns_to_s(committed_start_ns_ - now) + committed_.duration() < 1.0;
   if (!out.result.ok) {
     dump_failure(*maps_, out.start, out.goal.p, out.plan_id, out.result.reason);
     // A narrow place's SE(3) sub-problem failed: next, line up before it on its axis (once per
@@ -1167,7 +1169,6 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     // better try.
     // Or, for a gap whose axis is known, while the vehicle is still farther from it than the
     // standoff: lining up is then on the way, and from the axis the LiDAR sees straight through.
-    const bool stopping = committed_.empty() || ns_to_s(committed_start_ns_ - now) + committed_.duration() < 1.0;
     if (out.recovery.empty() && fail_streak_ >= 1 && !gap_pass_)
       for (const SegmentReport& seg : out.result.segments) {
         if (seg.hrs_path.empty()) continue;
@@ -1208,7 +1209,6 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
       // A loop to run up to a gap from right before it (at rest 0.5 m in front of it, gaps10305:
       // eight such plans in a row, then explore): line up on the gap's axis at its standoff and pass
       // straight from there, as after a failed SE(3) sub-problem.
-      const bool stopping = committed_.empty() || ns_to_s(committed_start_ns_ - now) + committed_.duration() < 1.0;
       if (!early_pass && !gap_pass_ && stopping)
         if (auto g = gap_axis(path)) {
           gap_pass_ = GapPass{*g, 0, 0, now, 0, 0};
@@ -1478,6 +1478,16 @@ RecedingPlanner::AxisDeviation RecedingPlanner::axis_deviation(const std::vector
 }
 
 namespace {
+// The planning map puts a frontier cell's point at the cell's centre, origin + (g + 0.5)·h exactly,
+// and an occupied cell's at its surface point (the mean return, off the centre on some axis but
+// for the rare cell whose returns average to it: such a point is then taken for frontier, which
+// only thins a wall's points).
+bool at_cell_centre(const Eigen::Vector3d& p, double h) {
+  for (int i = 0; i < 3; ++i)
+    if (const double u = p[i] / h; std::abs(u - std::floor(u) - 0.5) > 1e-6) return false;
+  return true;
+}
+
 bool index_less(const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
   return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
 }
@@ -1488,11 +1498,6 @@ Expected<map::DualMap> carve_pass_tube(const map::DualMap& maps, const Eigen::Ve
                                        const VehicleConfig& vehicle, const map::DualMapOptions& options,
                                        std::vector<Eigen::Vector3i>* cells) {
   const double h = maps.hrm_raw.resolution();
-  auto at_centre = [h](const Eigen::Vector3d& p) {  // see RecedingPlanner::frontier_like
-    for (int i = 0; i < 3; ++i)
-      if (const double u = p[i] / h; std::abs(u - std::floor(u) - 0.5) > 1e-6) return false;
-    return true;
-  };
   if (cells != nullptr) cells->clear();
   map::PointCloud kept;
   kept.reserve(maps.points.points().size());
@@ -1500,7 +1505,7 @@ Expected<map::DualMap> carve_pass_tube(const map::DualMap& maps, const Eigen::Ve
     const Eigen::Vector3d e = p - center;
     const double along = e.dot(normal);
     const bool inside = along > 0.07 && along < length && (e - along * normal).norm() < radius;
-    if (inside && maps.frontier_at_centres && at_centre(p)) {
+    if (inside && maps.frontier_at_centres && at_cell_centre(p, h)) {
       if (cells != nullptr) cells->push_back(maps.hrm_raw.to_index(p));
     } else {
       kept.push_back(p);
@@ -1540,17 +1545,8 @@ bool RecedingPlanner::centre_in_tube_cells(const traj::Trajectory& traj, const P
 }
 
 bool RecedingPlanner::frontier_like(const Eigen::Vector3d& p) const {
-  // The planning map puts a frontier cell's point at the cell's centre, origin + (g + 0.5)·h exactly,
-  // and an occupied cell's at its surface point (the mean return, off the centre on some axis but
-  // for the rare cell whose returns average to it: such a point is then taken for frontier, which
-  // only thins a wall's points). Maps built from clouds (tests, tn plan) have no frontier.
-  if (!maps_ || !maps_->frontier_at_centres) return false;
-  const double h = maps_->hrm_raw.resolution();
-  for (int i = 0; i < 3; ++i) {
-    const double u = p[i] / h;
-    if (std::abs(u - std::floor(u) - 0.5) > 1e-6) return false;
-  }
-  return true;
+  // See at_cell_centre. Maps built from clouds (tests, tn plan) have no frontier.
+  return maps_ && maps_->frontier_at_centres && at_cell_centre(p, maps_->hrm_raw.resolution());
 }
 
 bool RecedingPlanner::body_touches(const Eigen::Vector3d& p, Eigen::Vector3d* away, double extra_m) const {
