@@ -359,12 +359,10 @@ void RecedingPlanner::set_map(map::DualMap maps, TimeNs now) {
     const double behind = have_state_ ? (vehicle_state_.p - tube_->axis.center).dot(tube_->axis.normal) : 0.0;
     Expected<PassTube> t = Error(ErrorCode::kFailed, "past the tube");
     if (behind <= opt_.pass_tube_length_m + 0.3) t = carve_tube(*maps_, tube_->axis);
-    if (!t) {
-      tube_.reset();
-    } else {
-      t->plan_id = tube_->plan_id;
+    if (t)
       tube_ = std::move(*t);
-    }
+    else
+      tube_.reset();
   }
   check_committed(now);
 }
@@ -1152,7 +1150,6 @@ RecedingOutcome RecedingPlanner::step(TimeNs now) {
     auto tube = carve_tube(*maps_, gap_pass_->axis);
     if (!tube) log::warn("receding: ", tube.status().message());
     if (tube && !tube->cells.empty()) {
-      tube->plan_id = out.plan_id;
       attempt_tube_ = std::move(*tube);
       plan_maps = &attempt_tube_->maps;
     }

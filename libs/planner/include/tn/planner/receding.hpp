@@ -406,11 +406,10 @@ class RecedingPlanner {
   std::uint64_t nudges_ = 0;
   std::optional<map::DualMap> replaced_maps_;
   // pass_tube_radius: the unknown space behind a gap pass's gap that its plan through may sweep.
-  // attempt_tube_ is the map the current attempt plans in (plan_id: that attempt); tube_ the one of
-  // the committed plan, carved again from every new map for check_committed.
+  // attempt_tube_ is the map the current attempt plans in; tube_ the one of the committed plan,
+  // carved again from every new map for check_committed.
   struct PassTube {
     GapAxis axis;
-    std::uint64_t plan_id = 0;
     map::DualMap maps;
     std::vector<Eigen::Vector3i> cells;  // the unknown cells carved (HRM indices, sorted)
   };
